@@ -1,0 +1,1 @@
+"""Chassis of the rover: rigid-body dynamics and its FMU adapter."""

@@ -1,0 +1,200 @@
+"""Rigid chassis of the rover: planar motion, heave, pitch and roll (SPEC §4).
+
+Body frame at the CoG: x forward, y left, z up; yaw positive counter-clockwise,
+pitch positive nose down, roll positive left side up. Heave, pitch and roll
+are measured from static equilibrium. Standard library only. SI units: masses
+in kg, inertias in kg m^2, lengths in m, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+
+@dataclass(frozen=True)
+class ChassisParams:
+    """Mass, inertia and geometry of the chassis (Table 5.1, Eq. 5.2-5.3).
+
+    Build one with :func:`chassis_defaults`, which derives the inertias.
+    """
+
+    n_wheels: int = 6
+    sprung_mass: float = 4000.0
+    unsprung_mass: float = 100.0
+    I_xx: float = 6480.0
+    I_yy: float = 12253.333333333334
+    I_zz: float = 12253.333333333334
+    x_front: float = 2.6
+    x_rear: float = 2.6
+    half_track_left: float = 1.8
+    half_track_right: float = 1.8
+    roll_arm: float = 0.9
+    pitch_arm: float = 0.9
+    gravity: float = 1.62
+
+    @property
+    def planar_mass(self) -> float:
+        """m = m_s + N m_u, the mass in the planar equations (SPEC §4)."""
+        return self.sprung_mass + self.n_wheels * self.unsprung_mass
+
+
+def chassis_defaults(
+    n_wheels: int,
+    *,
+    sprung_mass: float = 4000.0,
+    body_length: float = 5.2,
+    body_radius: float = 1.8,
+    **overrides: float,
+) -> ChassisParams:
+    """Chassis of an ``n_wheels`` rover with the thesis' cylinder inertias.
+
+    I_xx = m_s R^2/2, I_yy = m_s L^2/12 + m_s R^2/4 (Eq. 5.2-5.3), I_zz = I_yy
+    (SPEC §2 decision). ``overrides`` replaces any field afterwards.
+    """
+    check_wheel_count(n_wheels)
+    i_yy = sprung_mass * body_length**2 / 12.0 + sprung_mass * body_radius**2 / 4.0
+    values = dict(
+        n_wheels=n_wheels,
+        sprung_mass=sprung_mass,
+        I_xx=sprung_mass * body_radius**2 / 2.0,
+        I_yy=i_yy,
+        I_zz=i_yy,
+    )
+    values.update(overrides)
+    return ChassisParams(**values)
+
+
+def check_wheel_count(n_wheels: int) -> None:
+    if int(n_wheels) != n_wheels or n_wheels < 4 or n_wheels % 2:
+        raise ValueError(f"the wheel count must be an even integer >= 4, got {n_wheels!r}")
+
+
+def wheel_positions(p: ChassisParams) -> list[tuple[float, float]]:
+    """(x_i, y_i) of every wheel, numbered in a "Z": 1 front-left, 2 front-right, ...
+
+    The N/2 axles are equally spaced from x = +x_front to x = -x_rear; odd
+    wheels are on the left (y = +b_l), even ones on the right (y = -b_r).
+    """
+    check_wheel_count(p.n_wheels)
+    n_axles = p.n_wheels // 2
+    span = p.x_front + p.x_rear
+    positions = []
+    for axle in range(n_axles):
+        x = p.x_front - span * axle / (n_axles - 1)
+        positions.append((x, p.half_track_left))
+        positions.append((x, -p.half_track_right))
+    return positions
+
+
+def wheel_label(index: int, n_wheels: int) -> str:
+    """Position name of wheel ``index`` (1-based): front-left, mid-left 1, ..., rear-right."""
+    axle = (index - 1) // 2
+    side = "left" if index % 2 else "right"
+    n_axles = n_wheels // 2
+    if axle == 0:
+        return f"front-{side}"
+    if axle == n_axles - 1:
+        return f"rear-{side}"
+    return f"mid-{side} {axle}"
+
+
+class ChassisState(NamedTuple):
+    X: float = 0.0
+    Y: float = 0.0
+    yaw: float = 0.0
+    yaw_rate: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    z: float = 0.0
+    vz: float = 0.0
+    pitch: float = 0.0
+    pitch_rate: float = 0.0
+    roll: float = 0.0
+    roll_rate: float = 0.0
+
+
+class WheelLoads(NamedTuple):
+    """Sums of the body-frame wheel forces that drive the chassis."""
+
+    Fx: float  # sum F_x,i [N]
+    Fy: float  # sum F_y,i [N]
+    yaw_moment: float  # sum (x_i F_y,i - y_i F_x,i) [N m]
+    Fz: float  # sum F_s,i [N]
+    roll_moment: float  # sum y_i F_s,i [N m]
+    pitch_moment: float  # - sum x_i F_s,i [N m]
+
+
+def wheel_loads(positions: Sequence[tuple[float, float]], Fx: Sequence[float], Fy: Sequence[float], Fz: Sequence[float]) -> WheelLoads:
+    """Resultants of the per-wheel forces (Eq. 2.40 with signed positions)."""
+    sx = sy = mz = sz = mroll = mpitch = 0.0
+    for (x, y), fx, fy, fz in zip(positions, Fx, Fy, Fz):
+        sx += fx
+        sy += fy
+        mz += x * fy - y * fx
+        sz += fz
+        mroll += y * fz
+        mpitch -= x * fz
+    return WheelLoads(sx, sy, mz, sz, mroll, mpitch)
+
+
+def accelerations(p: ChassisParams, loads: WheelLoads) -> tuple[float, float]:
+    """Inertial accelerations a_x, a_y at the CoG [m/s^2] (Eq. 2.33-2.34)."""
+    m = p.planar_mass
+    return loads.Fx / m, loads.Fy / m
+
+
+def derivative(p: ChassisParams, x: ChassisState, loads: WheelLoads) -> tuple[float, ...]:
+    """Time derivative of the chassis state under the wheel force resultants."""
+    _X, _Y, yaw, r, vx, vy, _z, vz, theta, theta_dot, phi, phi_dot = x
+    ax, ay = accelerations(p, loads)
+    ms = p.sprung_mass
+    cos_yaw = math.cos(yaw)
+    sin_yaw = math.sin(yaw)
+    h_r = p.roll_arm
+    h_p = p.pitch_arm
+    roll_acc = (ms * ay * h_r * math.cos(phi) + ms * p.gravity * h_r * math.sin(phi) + loads.roll_moment) / (p.I_xx + ms * h_r * h_r)
+    pitch_acc = (-ms * ax * h_p * math.cos(theta) + ms * p.gravity * h_p * math.sin(theta) + loads.pitch_moment) / (p.I_yy + ms * h_p * h_p)
+    return (
+        vx * cos_yaw - vy * sin_yaw,
+        vx * sin_yaw + vy * cos_yaw,
+        r,
+        loads.yaw_moment / p.I_zz,
+        ax + vy * r,
+        ay - vx * r,
+        vz,
+        loads.Fz / ms - p.gravity,
+        theta_dot,
+        pitch_acc,
+        phi_dot,
+        roll_acc,
+    )
+
+
+def hub_kinematics(x: ChassisState, wheel_x: float, wheel_y: float) -> tuple[float, float, float, float]:
+    """(hub_z, hub_vz, hub_vx, hub_vy) of the wheel at (x_i, y_i) (Eq. 2.16-2.19, 2.30-2.31)."""
+    return (
+        x.z - wheel_x * x.pitch + wheel_y * x.roll,
+        x.vz - wheel_x * x.pitch_rate + wheel_y * x.roll_rate,
+        x.vx - wheel_y * x.yaw_rate,
+        x.vy + wheel_x * x.yaw_rate,
+    )
+
+
+def sideslip(x: ChassisState) -> float:
+    """Body sideslip angle beta = atan2(v_y, v_x) [rad]; 0 at rest."""
+    return math.atan2(x.vy, x.vx) if (x.vx or x.vy) else 0.0
+
+
+def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float) -> ChassisState:
+    """Classical Runge-Kutta step of ``h`` [s] with the wheel forces held constant."""
+    if h <= 0.0:
+        return x
+    k1 = derivative(p, x, loads)
+    k2 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k1)]), loads)
+    k3 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k2)]), loads)
+    k4 = derivative(p, ChassisState(*[a + h * b for a, b in zip(x, k3)]), loads)
+    sixth = h / 6.0
+    return ChassisState(*[a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)])

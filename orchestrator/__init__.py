@@ -1,0 +1,1 @@
+"""Configuration, co-simulation master, reference solver and command line of rover-cosim."""

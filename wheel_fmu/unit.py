@@ -1,0 +1,345 @@
+"""One wheel-suspension unit: quarter-car suspension, wheel spin and soil (SPEC §3).
+
+States, measured from static equilibrium: ``z_unsprung`` [m] and
+``vz_unsprung`` [m/s] of the unsprung mass (up positive) and the wheel spin
+``omega`` [rad/s]. Inputs come from the chassis (hub position and velocity in
+the body frame), the driver (``steer`` [rad], ``torque`` [N m]) and the ground
+(``terrain_z`` [m]). Standard library only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from .soil import Contact, Fx_gross_and_derivative, Soil, contact, sinkage, traction
+
+
+@dataclass(frozen=True)
+class WheelUnitParams:
+    """Every parameter of one wheel-suspension unit (SI units).
+
+    ``sprung_load`` is this wheel's static share of the sprung weight, m_s g / N.
+    ``max_substep`` caps the internal integration step [s]; 0 means one implicit
+    step per communication step.
+    """
+
+    unsprung_mass: float = 100.0
+    wheel_radius: float = 0.5
+    wheel_width: float = 0.4
+    spin_inertia: float = 7.5
+    suspension_stiffness: float = 37899.0
+    suspension_damping: float = 5027.0
+    radial_stiffness: float = 58690.0
+    sprung_load: float = 1080.0
+    gravity: float = 1.62
+    v_eps: float = 0.01
+    max_substep: float = 0.0
+    soil: Soil = field(default_factory=Soil)
+
+    @property
+    def static_wheel_load(self) -> float:
+        """W_0 = m_s g / N + m_u g [N] (Eq. 2.43 at rest)."""
+        return self.sprung_load + self.unsprung_mass * self.gravity
+
+
+class WheelState(NamedTuple):
+    z_unsprung: float = 0.0
+    vz_unsprung: float = 0.0
+    omega: float = 0.0
+
+
+class WheelInputs(NamedTuple):
+    hub_z: float = 0.0
+    hub_vz: float = 0.0
+    hub_vx: float = 0.0
+    hub_vy: float = 0.0
+    steer: float = 0.0
+    torque: float = 0.0
+    terrain_z: float = 0.0
+
+
+class WheelOutputs(NamedTuple):
+    """The unit's outputs; names are the FMI port names of SPEC §5."""
+
+    Fx: float  # body-frame longitudinal force on the chassis [N]
+    Fy: float  # body-frame lateral force on the chassis [N]
+    Fz: float  # suspension force on the chassis, up positive [N]
+    wheel_load: float  # W [N]
+    sinkage: float  # z [m]
+    slip: float  # s [-]
+    slip_angle: float  # alpha [rad]
+    omega: float  # [rad/s]
+    traction: float  # H [N]
+    Fx_gross: float  # [N]
+    Fy_gross: float  # [N]
+    Fx_wheel: float  # net, wheel frame [N]
+    Fy_wheel: float  # net, wheel frame [N]
+    Rc: float  # [N]
+    Rb: float  # [N]
+    drawbar_pull: float  # H - Rc - Rb [N]
+    z_unsprung: float  # [m]
+    contact_length: float  # [m]
+
+
+OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields
+INPUT_NAMES: tuple[str, ...] = WheelInputs._fields
+
+
+def static_sinkage(params: WheelUnitParams) -> float:
+    return sinkage(params.static_wheel_load, params.wheel_width, 2.0 * params.wheel_radius, params.soil)
+
+
+def linearised_soil_stiffness(wheel_load: float, wheel_sinkage: float, soil: Soil) -> float:
+    """dW/dz of Eq. 3.2 at a load: ((2n+1)/2) W/z [N/m] (SPEC §2 default of k_t)."""
+    return (2.0 * soil.n + 1.0) / 2.0 * wheel_load / wheel_sinkage
+
+
+def wheel_unit_defaults(
+    n_wheels: int,
+    *,
+    sprung_mass: float = 4000.0,
+    unsprung_mass: float = 100.0,
+    gravity: float = 1.62,
+    natural_frequency: float = 1.2,
+    damping_ratio: float = 0.5,
+    wheel_radius: float = 0.5,
+    wheel_width: float = 0.4,
+    soil: Soil | None = None,
+    **overrides: float,
+) -> WheelUnitParams:
+    """Parameters of one unit of an ``n_wheels`` rover (SPEC §2, Eq. 5.4-5.5).
+
+    The suspension is tuned per configuration on the sprung mass share
+    m_sw = m_s/N; k_t defaults to the linearised soil stiffness at the static
+    load. ``overrides`` replaces any field after the derivation.
+    """
+    if n_wheels < 2:
+        raise ValueError(f"n_wheels must be at least 2, got {n_wheels}")
+    soil = soil or Soil()
+    m_sw = sprung_mass / n_wheels
+    k_s = (2.0 * math.pi * natural_frequency) ** 2 * m_sw
+    c_s = 2.0 * damping_ratio * math.sqrt(k_s * m_sw)
+    sprung_load = m_sw * gravity
+    w0 = sprung_load + unsprung_mass * gravity
+    z0 = sinkage(w0, wheel_width, 2.0 * wheel_radius, soil)
+    values = dict(
+        unsprung_mass=unsprung_mass,
+        wheel_radius=wheel_radius,
+        wheel_width=wheel_width,
+        spin_inertia=0.3 * unsprung_mass * wheel_radius**2,
+        suspension_stiffness=k_s,
+        suspension_damping=c_s,
+        radial_stiffness=linearised_soil_stiffness(w0, z0, soil),
+        sprung_load=sprung_load,
+        gravity=gravity,
+        soil=soil,
+    )
+    values.update(overrides)
+    return WheelUnitParams(**values)
+
+
+def suspension_force(p: WheelUnitParams, hub_z: float, hub_vz: float, z_u: float, vz_u: float) -> float:
+    """Total suspension force on the chassis, up positive [N] (SPEC §3)."""
+    return p.sprung_load - p.suspension_stiffness * (hub_z - z_u) - p.suspension_damping * (hub_vz - vz_u)
+
+
+def wheel_load(p: WheelUnitParams, terrain_z: float, z_u: float) -> float:
+    """Vertical wheel load W (Eq. 2.43); 0 when the wheel has lifted off [N]."""
+    w = p.static_wheel_load + p.radial_stiffness * (terrain_z - z_u)
+    return w if w > 0.0 else 0.0
+
+
+def to_wheel_frame(vx: float, vy: float, steer: float) -> tuple[float, float]:
+    """Body-frame hub velocity rotated into the wheel frame of steering angle ``steer``."""
+    c = math.cos(steer)
+    s = math.sin(steer)
+    return vx * c + vy * s, -vx * s + vy * c
+
+
+def to_body_frame(fx_w: float, fy_w: float, steer: float) -> tuple[float, float]:
+    """Wheel-frame force rotated into the body frame (Eq. 2.39)."""
+    c = math.cos(steer)
+    s = math.sin(steer)
+    return fx_w * c - fy_w * s, fx_w * s + fy_w * c
+
+
+def net_wheel_forces(patch: Contact, Fx_gross: float, Fy_gross: float, alpha: float, v_xw: float, v_eps: float) -> tuple[float, float]:
+    """Net wheel-frame forces (Eq. 3.24-3.25) with resistances opposing the motion.
+
+    The longitudinal resistance takes the sign of the travel direction through
+    tanh(v/v_eps), so it vanishes at rest; the lateral bulldozing term uses the
+    signed sin(alpha) (SPEC §3 decision) so it opposes sliding either way.
+    """
+    rb = patch.bulldozing_resistance
+    direction = math.tanh(v_xw / v_eps)
+    fx = Fx_gross - (patch.compaction_resistance + rb * math.cos(alpha)) * direction
+    fy = Fy_gross + rb * math.sin(alpha)
+    return fx, fy
+
+
+def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs) -> WheelOutputs:
+    """All outputs of the unit at state ``x`` under inputs ``u``."""
+    z_u, vz_u, omega = x
+    hub_z, hub_vz, hub_vx, hub_vy, steer, _torque, terrain_z = u
+    fz = suspension_force(p, hub_z, hub_vz, z_u, vz_u)
+    patch = contact(wheel_load(p, terrain_z, z_u), p.wheel_radius, p.wheel_width, p.soil)
+    v_xw, v_yw = to_wheel_frame(hub_vx, hub_vy, steer)
+    tr = traction(patch, p.wheel_radius * omega, v_xw, v_yw, p.soil, p.v_eps)
+    fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
+    fx, fy = to_body_frame(fx_w, fy_w, steer)
+    rc = patch.compaction_resistance
+    rb = patch.bulldozing_resistance
+    return WheelOutputs(
+        fx, fy, fz, patch.wheel_load, patch.sinkage, tr.slip, tr.slip_angle, omega,
+        tr.gross_traction, tr.Fx_gross, tr.Fy_gross, fx_w, fy_w, rc, rb,
+        tr.gross_traction - rc - rb, z_u, patch.contact_length,
+    )
+
+
+def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutputs | None = None) -> tuple[float, float, float]:
+    """Time derivative of the state (SPEC §3): (dz_u/dt, dvz_u/dt, domega/dt).
+
+    Pass ``out = outputs(p, x, u)`` when it is at hand, to skip recomputing it.
+    """
+    if out is None:
+        out = outputs(p, x, u)
+    return (
+        x[1],
+        (out.wheel_load - out.Fz) / p.unsprung_mass - p.gravity,
+        (u[5] - p.wheel_radius * out.Fx_gross) / p.spin_inertia,
+    )
+
+
+# --- implicit integration over a communication step -------------------------
+
+def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, f: float, h: float) -> tuple[float, float]:
+    """Exact solution after ``h`` of m z'' + c z' + k z = f, k > 0 (any h, no stability limit)."""
+    z_eq = f / k
+    y1 = z0 - z_eq
+    y2 = w0
+    a = -c / (2.0 * m)
+    disc = a * a - k / m
+    if disc > 0.0:
+        beta = math.sqrt(disc)
+        cs = math.cosh(beta * h)
+        sn = math.sinh(beta * h) / beta
+    elif disc < 0.0:
+        beta = math.sqrt(-disc)
+        cs = math.cos(beta * h)
+        sn = math.sin(beta * h) / beta
+    else:
+        cs = 1.0
+        sn = h
+    e = math.exp(a * h)
+    # e^{At} = e^{at} [C I + S (A - a I)],  A = [[0, 1], [-k/m, -c/m]]
+    z1 = e * (cs * y1 + sn * (-a * y1 + y2))
+    w1 = e * (cs * y2 + sn * (-k / m * y1 + (-c / m - a) * y2))
+    return z_eq + z1, w1
+
+
+def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: float) -> tuple[float, float]:
+    """Unsprung-mass motion over ``h`` with the hub inputs held.
+
+    The dynamics is linear within a contact mode (ground contact or lifted);
+    each mode is integrated exactly, the mode being the one consistent with
+    the load at the end of the step.
+    """
+    m = p.unsprung_mass
+    k_s = p.suspension_stiffness
+    base = k_s * u.hub_z + p.suspension_damping * u.hub_vz
+
+    def solve(in_contact: bool) -> tuple[float, float]:
+        if in_contact:
+            k = k_s + p.radial_stiffness
+            f = base + p.radial_stiffness * u.terrain_z
+        else:
+            k = k_s
+            f = base - p.sprung_load - m * p.gravity
+        if k <= 0.0:
+            # no spring at all: constant acceleration under the damper, explicit in w
+            acc = (f - p.suspension_damping * w0) / m
+            return z0 + h * w0 + 0.5 * h * h * acc, w0 + h * acc
+        return _linear_oscillator_step(z0, w0, k, p.suspension_damping, m, f, h)
+
+    start_contact = wheel_load(p, u.terrain_z, z0) > 0.0
+    z1, w1 = solve(start_contact)
+    if (wheel_load(p, u.terrain_z, z1) > 0.0) != start_contact:
+        z_alt, w_alt = solve(not start_contact)
+        if (wheel_load(p, u.terrain_z, z_alt) > 0.0) != start_contact:
+            z1, w1 = z_alt, w_alt
+    return z1, w1
+
+
+def _spin_step(p: WheelUnitParams, omega0: float, patch: Contact, v_xw: float, v_yw: float, torque: float, h: float) -> float:
+    """Backward-Euler update of J w' = T - r F_x,gross(w) with the hub velocity held.
+
+    The wheel spin is stiff (time constant ~2 ms at 1 km/h, -> 0 at rest), so
+    the update is implicit: G(w) = w - w0 - h/J (T - r F(w)) = 0, solved by
+    Newton's method inside the bracket that |F| <= A c + W tan(phi) gives, with
+    bisection as the fallback. G is non-decreasing in w, so the root is unique.
+    """
+    r = p.wheel_radius
+    gain = h / p.spin_inertia
+    bound = gain * r * patch.shear_capacity
+    free = omega0 + gain * torque
+    if bound == 0.0:
+        return free
+    lo = free - bound
+    hi = free + bound
+    w = min(max(omega0, lo), hi)
+    soil = p.soil
+    v_eps = p.v_eps
+    for _ in range(60):
+        F, dF = Fx_gross_and_derivative(patch, r * w, v_xw, v_yw, soil, v_eps)
+        G = w - free + gain * r * F
+        if G > 0.0:
+            hi = w
+        elif G < 0.0:
+            lo = w
+        else:
+            return w
+        slope = 1.0 + gain * r * r * dF
+        w_new = w - G / slope
+        if not lo < w_new < hi:
+            w_new = 0.5 * (lo + hi)
+        if abs(w_new - w) <= 1e-13 * (1.0 + abs(w)):
+            return w_new
+        w = w_new
+    return w
+
+
+def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float) -> WheelState:
+    """The state after a communication step ``h`` [s] with the inputs held."""
+    if h <= 0.0:
+        return x
+    n_sub = 1 if p.max_substep <= 0.0 else max(1, math.ceil(h / p.max_substep - 1e-9))
+    dt = h / n_sub
+    z_u, vz_u, omega = x
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    for _ in range(n_sub):
+        z_u, vz_u = _vertical_step(p, z_u, vz_u, u, dt)
+        patch = contact(wheel_load(p, u.terrain_z, z_u), p.wheel_radius, p.wheel_width, p.soil)
+        omega = _spin_step(p, omega, patch, v_xw, v_yw, u.torque, dt)
+    return WheelState(z_u, vz_u, omega)
+
+
+class StaticPoint(NamedTuple):
+    """The unit rolling steadily at its static load (thesis §5.1, Table 5.4)."""
+
+    wheel_load: float  # W_0 [N]
+    sinkage: float  # [m]
+    entry_angle: float  # [rad]
+    contact_length: float  # [m]
+    Rc: float  # [N]
+    Rb: float  # [N]
+    minimum_torque: float  # T_min = r (R_c + R_b) [N m] (Eq. 3.26, alpha = 0)
+
+
+def static_operating_point(p: WheelUnitParams) -> StaticPoint:
+    """Sinkage, resistances and the steady driving torque at the static load."""
+    patch = contact(p.static_wheel_load, p.wheel_radius, p.wheel_width, p.soil)
+    rc = patch.compaction_resistance
+    rb = patch.bulldozing_resistance
+    return StaticPoint(patch.wheel_load, patch.sinkage, patch.entry_angle, patch.contact_length, rc, rb, p.wheel_radius * (rc + rb))
