@@ -132,3 +132,24 @@ def _signals(rover, positions, t_out: np.ndarray, states: np.ndarray, inputs: Dr
             row += [*out, u.torque, u.steer]
         table[k] = row
     return RunResult(t_out, {name: table[:, j].copy() for j, name in enumerate(names)}, {"solver": "reference"})
+
+
+def simulate_wheel_reference(
+    params: wheel.WheelUnitParams,
+    inputs: wheel.WheelInputs,
+    *,
+    initial_state: wheel.WheelState,
+    times: Sequence[float],
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> RunResult:
+    """One wheel unit under constant inputs (a prescribed hub motion), solved monolithically."""
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        return list(wheel.derivative(params, wheel.WheelState(*y.tolist()), inputs))
+
+    t_eval = np.asarray(times, dtype=float)
+    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), list(initial_state), method="Radau", t_eval=t_eval, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"wheel reference failed: {sol.message}")
+    rows = [wheel.outputs(params, wheel.WheelState(*y), inputs) for y in sol.y.T.tolist()]
+    return RunResult(t_eval, {name: np.array([r[j] for r in rows]) for j, name in enumerate(wheel.OUTPUT_NAMES)})

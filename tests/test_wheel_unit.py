@@ -32,7 +32,7 @@ def test_rest_with_zero_torque_stays_at_rest():
     out = outputs(P6, x, u)
     assert (out.Fx, out.Fy, out.slip, out.slip_angle) == (0.0, 0.0, 0.0, 0.0)
     for _ in range(100):
-        x = advance(P6, x, u, 0.01)
+        x = advance(P6, x, u, 0.01).state
     assert x == WheelState(pytest.approx(0.0, abs=1e-15), pytest.approx(0.0, abs=1e-15), 0.0)
 
 
@@ -82,7 +82,7 @@ def test_spin_reaches_the_steady_slip_where_torque_balances_traction():
     u = WheelInputs(hub_vx=v, torque=torque)
     x = WheelState(omega=v / 0.5)
     for _ in range(200):
-        x = advance(P6, x, u, 0.01)
+        x = advance(P6, x, u, 0.01).state
     out = outputs(P6, x, u)
     assert P6.wheel_radius * out.Fx_gross == pytest.approx(torque, rel=1e-9)
     assert 0 < out.slip < 1
@@ -94,7 +94,7 @@ def test_spin_update_is_stable_at_standstill_for_any_step(h):
     u = WheelInputs(torque=50.0)
     x = WheelState()
     for _ in range(50):
-        x = advance(P6, x, u, h)
+        x = advance(P6, x, u, h).state
         assert math.isfinite(x.omega) and abs(x.omega) < 1.0
 
 
@@ -110,7 +110,7 @@ def test_vertical_step_matches_the_closed_form_oscillator():
     x = WheelState()
     t = 0.0
     for h in (0.001, 0.02, 0.007, 0.05):
-        x = advance(p, x, u, h)
+        x = advance(p, x, u, h).state
         t += h
         expected = z_eq - z_eq * math.exp(a * t) * (math.cos(wd * t) - a / wd * math.sin(wd * t))
         assert x.z_unsprung == pytest.approx(expected, rel=1e-10)
@@ -121,6 +121,6 @@ def test_substeps_converge_to_the_same_steady_state():
     u = WheelInputs(hub_vx=1.0, torque=200.0)
     a = b = WheelState(omega=2.0)
     for _ in range(100):
-        a = advance(p, a, u, 0.02)
-        b = advance(P6, b, u, 0.02)
+        a = advance(p, a, u, 0.02).state
+        b = advance(P6, b, u, 0.02).state
     assert a.omega == pytest.approx(b.omega, rel=1e-9)

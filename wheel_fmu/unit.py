@@ -21,8 +21,8 @@ class WheelUnitParams:
     """Every parameter of one wheel-suspension unit (SI units).
 
     ``sprung_load`` is this wheel's static share of the sprung weight, m_s g / N.
-    ``max_substep`` caps the internal integration step [s]; 0 means one implicit
-    step per communication step.
+    ``max_substep`` caps the internal integration step [s] (0: no cap);
+    ``spin_tolerance`` is the relative local error allowed on the wheel spin.
     """
 
     unsprung_mass: float = 100.0
@@ -36,6 +36,7 @@ class WheelUnitParams:
     gravity: float = 1.62
     v_eps: float = 0.01
     max_substep: float = 0.0
+    spin_tolerance: float = 1e-6
     soil: Soil = field(default_factory=Soil)
 
     @property
@@ -300,29 +301,71 @@ def _spin_step(p: WheelUnitParams, omega0: float, patch: Contact, v_xw: float, v
             lo = w
         else:
             return w
-        slope = 1.0 + gain * r * r * dF
-        w_new = w - G / slope
-        if not lo < w_new < hi:
-            w_new = 0.5 * (lo + hi)
-        if abs(w_new - w) <= 1e-13 * (1.0 + abs(w)):
-            return w_new
-        w = w_new
+        newton = G / (1.0 + gain * r * r * dF)
+        if abs(newton) <= 1e-13 * (1.0 + abs(w)):
+            return w - newton
+        w -= newton
+        if not lo < w < hi:
+            w = 0.5 * (lo + hi)
     return w
 
 
-def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float) -> WheelState:
-    """The state after a communication step ``h`` [s] with the inputs held."""
+# Alexander's two-stage SDIRK: L-stable, second order, stiffly accurate.
+_GAMMA = 1.0 - math.sqrt(0.5)
+
+
+class StepResult(NamedTuple):
+    state: WheelState
+    substep: float  # internal step to try first in the next call [s]
+
+
+def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float = 0.0) -> StepResult:
+    """The state after a communication step ``h`` [s] with the inputs held.
+
+    The unsprung mass is integrated exactly (:func:`_vertical_step`). The
+    spin uses an L-stable second-order SDIRK method whose embedded first-order
+    solution gives the local error; internal substeps adapt to keep it within
+    ``spin_tolerance``, so a steady roll takes one substep per communication
+    step and a transient as many as it needs. ``substep`` is the step to try
+    first (the ``substep`` of the previous call's result; 0: try ``h``).
+    """
     if h <= 0.0:
-        return x
-    n_sub = 1 if p.max_substep <= 0.0 else max(1, math.ceil(h / p.max_substep - 1e-9))
-    dt = h / n_sub
+        return StepResult(x, substep)
     z_u, vz_u, omega = x
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
-    for _ in range(n_sub):
-        z_u, vz_u = _vertical_step(p, z_u, vz_u, u, dt)
-        patch = contact(wheel_load(p, u.terrain_z, z_u), p.wheel_radius, p.wheel_width, p.soil)
-        omega = _spin_step(p, omega, patch, v_xw, v_yw, u.torque, dt)
-    return WheelState(z_u, vz_u, omega)
+    r = p.wheel_radius
+    rtol = p.spin_tolerance
+    atol = rtol * p.v_eps / r
+    dt_cap = p.max_substep if p.max_substep > 0.0 else h
+    dt = min(substep if substep > 0.0 else h, dt_cap, h)
+    dt_min = 1e-9 * h
+    t = 0.0
+    while True:
+        remaining = h - t
+        planned = dt
+        last = dt >= remaining * (1.0 - 1e-12)
+        if last:
+            dt = remaining
+        gdt = _GAMMA * dt
+        z_g, _ = _vertical_step(p, z_u, vz_u, u, gdt)
+        z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
+        patch_g = contact(wheel_load(p, u.terrain_z, z_g), r, p.wheel_width, p.soil)
+        patch_1 = contact(wheel_load(p, u.terrain_z, z_1), r, p.wheel_width, p.soil)
+        stage1 = _spin_step(p, omega, patch_g, v_xw, v_yw, u.torque, gdt)
+        k1 = (stage1 - omega) / gdt
+        base = omega + (1.0 - _GAMMA) * dt * k1
+        omega_1 = _spin_step(p, base, patch_1, v_xw, v_yw, u.torque, gdt)
+        error = abs(omega_1 - omega - dt * k1)
+        ratio = error / (atol + rtol * max(abs(omega), abs(omega_1)))
+        factor = min(4.0, max(0.2, 0.9 / math.sqrt(ratio))) if ratio > 0.0 else 4.0
+        if ratio <= 1.0 or dt <= dt_min:
+            z_u, vz_u, omega = z_1, vz_1, omega_1
+            t += dt
+            if last:
+                # a step cut short to land on h says little about the next one
+                hint = max(dt * factor, planned) if dt < planned else dt * factor
+                return StepResult(WheelState(z_u, vz_u, omega), min(hint, dt_cap))
+        dt = min(max(dt * factor, dt_min), dt_cap)
 
 
 class StaticPoint(NamedTuple):

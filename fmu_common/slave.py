@@ -1,0 +1,101 @@
+"""A pythonfmu slave driven by a port table.
+
+Each unit declares its FMI variables once, as :class:`Port` rows (name,
+causality, SI unit, description, start value and, for outputs, the inputs
+they depend on directly). The slave registers them with explicit getters and
+setters, and ``build-fmus`` writes units, descriptions and the output
+dependencies into the model description from the same table.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, NamedTuple
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu.variables import Integer, Real
+
+
+class Port(NamedTuple):
+    name: str
+    causality: str  # "input", "output" or "parameter"
+    unit: str  # SI unit symbol, "1" for dimensionless
+    description: str
+    start: float | None = None
+    depends_on: tuple[str, ...] = ()  # outputs: inputs with direct feedthrough
+    variability: str = ""  # default: continuous for signals, tunable for parameters
+    type: str = "Real"
+
+
+def inputs(ports: list[Port]) -> list[Port]:
+    return [p for p in ports if p.causality == "input"]
+
+
+def outputs(ports: list[Port]) -> list[Port]:
+    return [p for p in ports if p.causality == "output"]
+
+
+def parameters(ports: list[Port]) -> list[Port]:
+    return [p for p in ports if p.causality == "parameter"]
+
+
+def variability(port: Port) -> str:
+    if port.variability:
+        return port.variability
+    return "tunable" if port.causality == "parameter" else "continuous"
+
+
+class PortSlave(Fmi2Slave):
+    """Base of the rover's units: registers ``self.ports`` and captures exact FMU states.
+
+    Subclasses provide ``ports``, ``getter(port)``, ``setter(port)`` (None for
+    outputs) and the internal state as JSON-able values through
+    ``internal_state()`` / ``restore_internal_state(values)``.
+    """
+
+    ports: list[Port] = []
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        for port in self.ports:
+            kind = Integer if port.type == "Integer" else Real
+            self.register_variable(
+                kind(
+                    port.name,
+                    causality=getattr(Fmi2Causality, port.causality),
+                    variability=getattr(Fmi2Variability, variability(port)),
+                    description=port.description,
+                    getter=self.getter(port),
+                    setter=self.setter(port),
+                ),
+                nested=False,
+            )
+
+    def getter(self, port: Port) -> Callable[[], float]:
+        raise NotImplementedError
+
+    def setter(self, port: Port) -> Callable[[float], None] | None:
+        raise NotImplementedError
+
+    def internal_state(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def restore_internal_state(self, values: dict[str, Any]) -> None:
+        raise NotImplementedError
+
+    # pythonfmu captures registered variables only; the integrator's states,
+    # the time and the caches must be part of the FMU state for an exact restore.
+    def _get_fmu_state(self) -> dict[str, Any]:
+        state = {p.name: self.vars_by_name[p.name].getter() for p in self.ports if p.causality != "output"}
+        return {"variables": state, "internal": self.internal_state()}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        for name, value in state["variables"].items():
+            self.vars_by_name[name].setter(value)
+        self.restore_internal_state(state["internal"])
+
+    @property
+    def vars_by_name(self) -> dict[str, Any]:
+        cache = self.__dict__.get("_vars_by_name")
+        if cache is None:
+            cache = self.__dict__["_vars_by_name"] = {v.name: v for v in self.vars.values()}
+        return cache
