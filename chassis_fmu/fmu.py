@@ -8,87 +8,16 @@ it has the wheel forces of the same instant.
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
+from dataclasses import replace
 from typing import Any
 
-from fmu_common.slave import Port, PortSlave
 from pythonfmu import DefaultExperiment
 
-from .dynamics import ChassisParams, ChassisState, accelerations, advance, chassis_defaults, hub_kinematics, sideslip, wheel_loads, wheel_positions
+from fmu_common.ports import Port
+from fmu_common.slave import PortSlave
 
-MAX_WHEELS = 12
-
-_DEFAULTS = chassis_defaults(6)
-
-_HUB_OUTPUTS = {
-    "hub_z": ("m", "height, from static equilibrium, up positive"),
-    "hub_vz": ("m/s", "vertical velocity"),
-    "hub_vx": ("m/s", "longitudinal velocity, body frame"),
-    "hub_vy": ("m/s", "lateral velocity, body frame"),
-}
-_FORCE_INPUTS = {
-    "Fx": ("N", "longitudinal force on the chassis, body frame"),
-    "Fy": ("N", "lateral force on the chassis, body frame"),
-    "Fz": ("N", "suspension force on the chassis, up positive"),
-}
-_STATE_OUTPUTS = {
-    "X": ("m", "CoG position along the inertial X axis"),
-    "Y": ("m", "CoG position along the inertial Y axis"),
-    "yaw": ("rad", "Yaw angle psi, counter-clockwise positive"),
-    "yaw_rate": ("rad/s", "Yaw rate r"),
-    "vx": ("m/s", "Longitudinal velocity, body frame"),
-    "vy": ("m/s", "Lateral velocity, body frame"),
-    "z": ("m", "Heave from static equilibrium, up positive"),
-    "vz": ("m/s", "Heave velocity"),
-    "pitch": ("rad", "Pitch angle theta, nose down positive"),
-    "pitch_rate": ("rad/s", "Pitch rate"),
-    "roll": ("rad", "Roll angle phi, left side up positive"),
-    "roll_rate": ("rad/s", "Roll rate"),
-}
-_PARAMETERS = {
-    "sprung_mass": ("kg", "Sprung mass m_s"),
-    "unsprung_mass": ("kg", "Unsprung mass per wheel m_u (planar mass m_s + N m_u)"),
-    "I_xx": ("kg.m2", "Roll inertia of the sprung mass"),
-    "I_yy": ("kg.m2", "Pitch inertia of the sprung mass"),
-    "I_zz": ("kg.m2", "Yaw inertia"),
-    "x_front": ("m", "CoG to front axle"),
-    "x_rear": ("m", "CoG to rear axle"),
-    "half_track_left": ("m", "CoG to the left wheels"),
-    "half_track_right": ("m", "CoG to the right wheels"),
-    "roll_arm": ("m", "CoG height above the roll axis h_R"),
-    "pitch_arm": ("m", "CoG height above the pitch axis h_P"),
-    "gravity": ("m/s2", "Gravitational acceleration"),
-}
-_INITIAL_STATE = ("X", "Y", "yaw", "yaw_rate", "vx", "vy")
-
-_FORCE_NAMES = tuple(f"wheel{i}.{f}" for i in range(1, MAX_WHEELS + 1) for f in _FORCE_INPUTS)
-_PLANAR_FORCES = tuple(name for name in _FORCE_NAMES if not name.endswith(".Fz"))
-
-PORTS: list[Port] = [
-    *(
-        Port(f"wheel{i}.{f}", "input", unit, f"Wheel {i} {desc}", 0.0)
-        for i in range(1, MAX_WHEELS + 1)
-        for f, (unit, desc) in _FORCE_INPUTS.items()
-    ),
-    *(
-        Port(f"wheel{i}.{h}", "output", unit, f"Wheel {i} hub {desc}")
-        for i in range(1, MAX_WHEELS + 1)
-        for h, (unit, desc) in _HUB_OUTPUTS.items()
-    ),
-    *(Port(name, "output", unit, desc) for name, (unit, desc) in _STATE_OUTPUTS.items()),
-    Port("ax", "output", "m/s2", "Inertial longitudinal acceleration F_X/m (Eq. 2.33)", depends_on=_PLANAR_FORCES),
-    Port("ay", "output", "m/s2", "Inertial lateral acceleration F_Y/m (Eq. 2.34)", depends_on=_PLANAR_FORCES),
-    Port("sideslip", "output", "rad", "Body sideslip angle atan2(vy, vx)"),
-    Port("n_wheels", "parameter", "1", f"Number of wheels in use (even, 4..{MAX_WHEELS})", 6, variability="fixed", type="Integer"),
-    *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name))) for name, (unit, desc) in _PARAMETERS.items()),
-    *(
-        Port(f"{name}0", "parameter", _STATE_OUTPUTS[name][0], f"Initial value of {name}", 0.0, variability="fixed")
-        for name in _INITIAL_STATE
-    ),
-]
-
-assert set(_PARAMETERS) | {"n_wheels"} == {f.name for f in fields(ChassisParams)}
-assert _INITIAL_STATE == ChassisState._fields[:6]
+from .dynamics import ChassisParams, ChassisState, accelerations, advance, hub_kinematics, sideslip, wheel_loads, wheel_positions
+from .ports import DEFAULTS, FORCE_NAMES, HUB_OUTPUTS, INITIAL_STATE, MAX_WHEELS, PARAMETER_NAMES, PORTS
 
 
 class Chassis(PortSlave):
@@ -111,14 +40,14 @@ class Chassis(PortSlave):
     def getter(self, port: Port):
         name = port.name
         if port.causality == "input":
-            index = _FORCE_NAMES.index(name)
+            index = FORCE_NAMES.index(name)
             return lambda: self._forces[index]
         if port.causality == "parameter":
             return lambda: self._values[name]
         if name.startswith("wheel"):
             wheel, hub = name.split(".")
             index = int(wheel[5:]) - 1
-            component = tuple(_HUB_OUTPUTS).index(hub)
+            component = tuple(HUB_OUTPUTS).index(hub)
             return lambda: self._hub(index)[component]
         if name in ("ax", "ay"):
             axis = ("ax", "ay").index(name)
@@ -131,7 +60,7 @@ class Chassis(PortSlave):
     def setter(self, port: Port):
         name = port.name
         if port.causality == "input":
-            index = _FORCE_NAMES.index(name)
+            index = FORCE_NAMES.index(name)
 
             def set_force(value: float) -> None:
                 self._forces[index] = value
@@ -150,15 +79,15 @@ class Chassis(PortSlave):
     @property
     def params(self) -> ChassisParams:
         if self._params is None:
-            values = {name: self._values[name] for name in _PARAMETERS}
-            self._params = replace(_DEFAULTS, n_wheels=int(self._values["n_wheels"]), **values)
+            values = {name: self._values[name] for name in PARAMETER_NAMES}
+            self._params = replace(DEFAULTS, n_wheels=int(self._values["n_wheels"]), **values)
             self._positions = wheel_positions(self._params)
         return self._params
 
     def _current_state(self) -> ChassisState:
         if self._state is not None:
             return self._state
-        return ChassisState(*(self._values[f"{name}0"] for name in _INITIAL_STATE))
+        return ChassisState(*(self._values[f"{name}0"] for name in INITIAL_STATE))
 
     def _hub(self, index: int) -> tuple[float, ...]:
         if self._hubs is None:

@@ -1,47 +1,21 @@
 """A pythonfmu slave driven by a port table.
 
-Each unit declares its FMI variables once, as :class:`Port` rows (name,
-causality, SI unit, description, start value and, for outputs, the inputs
-they depend on directly). The slave registers them with explicit getters and
-setters, and ``build-fmus`` writes units, descriptions and the output
-dependencies into the model description from the same table.
+Each unit declares its FMI variables once, as :class:`~fmu_common.ports.Port`
+rows (name, causality, SI unit, description, start value and, for outputs, the
+inputs they depend on directly). The slave registers them with explicit
+getters and setters, and ``build-fmus`` writes units, descriptions and the
+output dependencies into the model description from the same table.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.variables import Integer, Real
 
-
-class Port(NamedTuple):
-    name: str
-    causality: str  # "input", "output" or "parameter"
-    unit: str  # SI unit symbol, "1" for dimensionless
-    description: str
-    start: float | None = None
-    depends_on: tuple[str, ...] = ()  # outputs: inputs with direct feedthrough
-    variability: str = ""  # default: continuous for signals, tunable for parameters
-    type: str = "Real"
-
-
-def inputs(ports: list[Port]) -> list[Port]:
-    return [p for p in ports if p.causality == "input"]
-
-
-def outputs(ports: list[Port]) -> list[Port]:
-    return [p for p in ports if p.causality == "output"]
-
-
-def parameters(ports: list[Port]) -> list[Port]:
-    return [p for p in ports if p.causality == "parameter"]
-
-
-def variability(port: Port) -> str:
-    if port.variability:
-        return port.variability
-    return "tunable" if port.causality == "parameter" else "continuous"
+from .ports import Port, variability
 
 
 class PortSlave(Fmi2Slave):

@@ -23,40 +23,20 @@ import sys
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 from xml.etree import ElementTree as ET
 
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
-from fmu_common.slave import Port, variability
+from fmu_common.ports import BASE_UNITS, Port, variability
 
 PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu")
 _ROOT = Path(__file__).resolve().parent.parent
 _GUID_NAMESPACE = uuid.UUID("5b0c8f5e-8a2a-4f57-9a55-2f0f3c1d7e11")
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
-
-# SI base-unit exponents of every unit symbol the ports use.
-_BASE_UNITS: dict[str, dict[str, int]] = {
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "s": {"s": 1},
-    "kg": {"kg": 1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N/m2": {"kg": 1, "m": -1, "s": -2},
-    "Pa": {"kg": 1, "m": -1, "s": -2},
-    "N/m3": {"kg": 1, "m": -2, "s": -2},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-}
-
 
 @dataclass(frozen=True)
 class UnitKind:
@@ -198,7 +178,7 @@ def complete_model_description(xml: bytes, ports: list[Port], kind: UnitKind, di
     units = ET.Element("UnitDefinitions")
     for symbol in sorted(used_units):
         unit = ET.SubElement(units, "Unit", name=symbol)
-        ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in _BASE_UNITS[symbol].items()})
+        ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[symbol].items()})
     cosim = root.find("CoSimulation")
     root.insert(list(root).index(cosim) + 1, units)
 

@@ -1,0 +1,102 @@
+"""The wheel-suspension unit's FMI variables: the port contract of SPEC §5.
+
+Names, causalities, SI units and descriptions, and the output dependencies;
+the FMU adapter registers them, ``build-fmus`` writes them into the model
+description and the orchestrator checks third-party units against them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+from fmu_common.ports import Port
+
+from .soil import Soil
+from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelUnitParams, wheel_unit_defaults
+
+_DEFAULTS = wheel_unit_defaults(6)
+
+_FORCE_DEPS = ("hub_vx", "hub_vy", "steer", "terrain_z")
+_SLIP_DEPS = ("hub_vx", "hub_vy", "steer")
+_LOAD_DEPS = ("terrain_z",)
+
+_INPUTS = [
+    Port("hub_z", "input", "m", "Hub height in the body frame, from static equilibrium, up positive", 0.0),
+    Port("hub_vz", "input", "m/s", "Hub vertical velocity, up positive", 0.0),
+    Port("hub_vx", "input", "m/s", "Hub longitudinal velocity in the body frame", 0.0),
+    Port("hub_vy", "input", "m/s", "Hub lateral velocity in the body frame, left positive", 0.0),
+    Port("steer", "input", "rad", "Steering angle, positive to the left", 0.0),
+    Port("torque", "input", "N.m", "Driving torque on the wheel", 0.0),
+    Port("terrain_z", "input", "m", "Terrain height under the wheel, from the static contact", 0.0),
+]
+
+_OUTPUTS = [
+    Port("Fx", "output", "N", "Longitudinal force on the chassis, body frame", depends_on=_FORCE_DEPS),
+    Port("Fy", "output", "N", "Lateral force on the chassis, body frame, left positive", depends_on=_FORCE_DEPS),
+    Port("Fz", "output", "N", "Total suspension force on the chassis, up positive", depends_on=("hub_z", "hub_vz")),
+    Port("wheel_load", "output", "N", "Vertical wheel load W on the soil (Eq. 2.43)", depends_on=_LOAD_DEPS),
+    Port("sinkage", "output", "m", "Static sinkage z (Eq. 3.2)", depends_on=_LOAD_DEPS),
+    Port("slip", "output", "1", "Longitudinal slip ratio s (Eq. 3.6)", depends_on=_SLIP_DEPS),
+    Port("slip_angle", "output", "rad", "Slip angle alpha in the wheel frame (Eq. 2.29)", depends_on=_SLIP_DEPS),
+    Port("omega", "output", "rad/s", "Wheel spin rate"),
+    Port("traction", "output", "N", "Gross traction H (Eq. 3.22)", depends_on=_FORCE_DEPS),
+    Port("Fx_gross", "output", "N", "Longitudinal gross traction, wheel frame (Eq. 3.23)", depends_on=_FORCE_DEPS),
+    Port("Fy_gross", "output", "N", "Lateral gross traction, wheel frame (Eq. 3.23)", depends_on=_FORCE_DEPS),
+    Port("Fx_wheel", "output", "N", "Net longitudinal force, wheel frame (Eq. 3.25)", depends_on=_FORCE_DEPS),
+    Port("Fy_wheel", "output", "N", "Net lateral force, wheel frame (Eq. 3.25)", depends_on=_FORCE_DEPS),
+    Port("Rc", "output", "N", "Compaction resistance (Eq. 3.14)", depends_on=_LOAD_DEPS),
+    Port("Rb", "output", "N", "Bulldozing resistance (Eq. 3.17)", depends_on=_LOAD_DEPS),
+    Port("drawbar_pull", "output", "N", "Drawbar pull H - Rc - Rb (Eq. 3.21)", depends_on=_FORCE_DEPS),
+    Port("z_unsprung", "output", "m", "Unsprung mass height from static equilibrium"),
+    Port("contact_length", "output", "m", "Contact length l = r theta_f (Eq. 3.3)", depends_on=_LOAD_DEPS),
+]
+
+_UNIT_PARAMETERS = {
+    "unsprung_mass": ("kg", "Unsprung mass m_u"),
+    "wheel_radius": ("m", "Wheel radius r"),
+    "wheel_width": ("m", "Wheel width b"),
+    "spin_inertia": ("kg.m2", "Wheel spin inertia J_w"),
+    "suspension_stiffness": ("N/m", "Suspension stiffness k_s"),
+    "suspension_damping": ("N.s/m", "Suspension damping c_s"),
+    "radial_stiffness": ("N/m", "Wheel radial (soil contact) stiffness k_t"),
+    "sprung_load": ("N", "Static sprung load on this wheel, m_s g / N"),
+    "gravity": ("m/s2", "Gravitational acceleration"),
+    "v_eps": ("m/s", "Regularising speed of the slip ratio, slip angle and resistance direction"),
+    "max_substep": ("s", "Largest internal integration step; 0: no cap"),
+    "spin_tolerance": ("1", "Relative local error allowed on the wheel spin per internal step"),
+}
+_SOIL_PARAMETERS = {
+    "n": ("1", "Sinkage exponent n"),
+    "k_c": ("N/m2", "Cohesive modulus k_c (unit N/m^(n+1); N/m2 for n = 1)"),
+    "k_phi": ("N/m3", "Frictional modulus k_phi (unit N/m^(n+2); N/m3 for n = 1)"),
+    "cohesion": ("Pa", "Soil cohesion c"),
+    "friction_angle": ("rad", "Internal friction angle phi"),
+    "unit_weight": ("N/m3", "Soil weight density gamma"),
+    "shear_modulus": ("m", "Shear deformation modulus K"),
+    "K_c": ("1", "Cohesive modulus of soil deformation K_c"),
+    "K_gamma": ("1", "Density modulus of soil deformation K_gamma"),
+}
+
+_PARAMETERS = [
+    *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name))) for name, (unit, desc) in _UNIT_PARAMETERS.items()),
+    *(Port(f"soil.{name}", "parameter", unit, desc, float(getattr(_DEFAULTS.soil, name))) for name, (unit, desc) in _SOIL_PARAMETERS.items()),
+    Port("omega0", "parameter", "rad/s", "Initial wheel spin rate", 0.0),
+]
+
+PORTS: list[Port] = [*_INPUTS, *_OUTPUTS, *_PARAMETERS]
+
+assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
+assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil"}
+assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
+
+
+def parameter_values(p: WheelUnitParams) -> dict[str, float]:
+    """FMU parameter values of a unit's parameters (``omega0`` excluded)."""
+    values = {name: float(getattr(p, name)) for name in _UNIT_PARAMETERS}
+    values.update({f"soil.{name}": float(getattr(p.soil, name)) for name in _SOIL_PARAMETERS})
+    return values
+
+
+def params_from_values(values: dict[str, float]) -> WheelUnitParams:
+    soil = Soil(**{name: values[f"soil.{name}"] for name in _SOIL_PARAMETERS})
+    return WheelUnitParams(soil=soil, **{name: values[name] for name in _UNIT_PARAMETERS})
