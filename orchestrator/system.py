@@ -1,0 +1,120 @@
+"""A co-simulation system: which FMU plays each unit, how its variables map onto
+the port contract, and the parameter values each unit gets."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from chassis_fmu import ports as chassis_ports
+from fmu_common.ports import BASE_UNITS, Port
+from wheel_fmu import ports as wheel_ports
+
+from .rover import Rover
+
+CHASSIS = "chassis"
+
+# Ports a unit must offer (directly or through its port map); the rest of the
+# contract is optional: recorded or set when present.
+REQUIRED_WHEEL_INPUTS = ("hub_z", "hub_vz", "hub_vx", "hub_vy", "steer", "torque")
+REQUIRED_WHEEL_OUTPUTS = ("Fx", "Fy", "Fz")
+
+
+@dataclass(frozen=True)
+class PortMapping:
+    """Where a contract port lives in a unit's FMU.
+
+    ``variable`` is the FMU's variable name; values convert as
+    ``fmu_value = scale * contract_value + offset`` in both directions.
+    """
+
+    variable: str
+    scale: float = 1.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.scale) and self.scale != 0.0 and math.isfinite(self.offset)):
+            raise ValueError(f"port map of {self.variable!r}: scale must be finite and non-zero, offset finite")
+
+    @property
+    def is_identity(self) -> bool:
+        return self.scale == 1.0 and self.offset == 0.0
+
+
+@dataclass(frozen=True)
+class UnitSpec:
+    """One unit of the system.
+
+    ``fmu``: path of the FMU, or None for the one ``build-fmus`` writes.
+    ``port_map``: contract name -> FMU variable name or :class:`PortMapping`.
+    ``parameters``: extra parameter values by FMU variable name (any parameter
+    of that FMU; set after the configuration's own values).
+    """
+
+    fmu: Path | None = None
+    port_map: Mapping[str, str | PortMapping] = field(default_factory=dict)
+    parameters: Mapping[str, float] = field(default_factory=dict)
+
+    def mapping(self, contract_name: str) -> PortMapping:
+        target = self.port_map.get(contract_name, contract_name)
+        return target if isinstance(target, PortMapping) else PortMapping(target)
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """The rover as a co-simulation: its physics configuration and its units."""
+
+    rover: Rover
+    chassis: UnitSpec = field(default_factory=UnitSpec)
+    wheels: tuple[UnitSpec, ...] = ()
+    initial_speed: float = 0.0  # [m/s]
+    initial_omega: Sequence[float] | None = None  # [rad/s], default r omega = v0
+    fmu_dir: Path | None = None  # where the default FMUs are; None: default_fmu_dir()
+
+    def __post_init__(self) -> None:
+        if not self.wheels:
+            object.__setattr__(self, "wheels", tuple(UnitSpec() for _ in range(self.rover.n_wheels)))
+        if len(self.wheels) != self.rover.n_wheels:
+            raise ValueError(f"{self.rover.n_wheels} wheels configured but {len(self.wheels)} wheel units given")
+
+    @property
+    def n_wheels(self) -> int:
+        return self.rover.n_wheels
+
+    def unit_names(self) -> list[str]:
+        return [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1))]
+
+    def unit(self, name: str) -> UnitSpec:
+        return self.chassis if name == CHASSIS else self.wheels[int(name[5:]) - 1]
+
+    def contract_parameters(self, name: str) -> dict[str, float]:
+        """Parameter values this configuration gives unit ``name``, by contract name."""
+        v0 = self.initial_speed
+        if name == CHASSIS:
+            values = chassis_ports.parameter_values(self.rover.chassis)
+            values["vx0"] = v0
+            return values
+        index = int(name[5:]) - 1
+        params = self.rover.wheels[index]
+        values = wheel_ports.parameter_values(params)
+        omega = self.initial_omega[index] if self.initial_omega is not None else v0 / params.wheel_radius
+        values["omega0"] = omega
+        return values
+
+
+def contract_ports(name: str) -> dict[str, Port]:
+    """The contract ports of a unit by name (``chassis`` or ``wheel<i>``)."""
+    table = chassis_ports.PORTS if name == CHASSIS else wheel_ports.PORTS
+    return {p.name: p for p in table}
+
+
+def unit_exponents(unit: str) -> tuple[tuple[str, int], ...]:
+    return tuple(sorted(BASE_UNITS[unit].items(), key=lambda kv: ("kg", "m", "s", "A", "K", "mol", "cd", "rad").index(kv[0])))
+
+
+def default_fmu_dir() -> Path:
+    """Where ``build-fmus`` puts the default units: $ROVER_COSIM_FMUS, else ./fmus."""
+    return Path(os.environ.get("ROVER_COSIM_FMUS", "fmus"))
