@@ -227,7 +227,9 @@ def prepare(system: SystemSpec, *, record_diagnostics: bool = True) -> list[Boun
         n_param = system.unit(CHASSIS).mapping("n_wheels").variable
         chassis_fmu = files.get(_fmu_path(system, CHASSIS).resolve())
         if chassis_fmu is not None and n_param not in chassis_fmu.variables:
-            problems.append(f"{CHASSIS} ({chassis_fmu.path.name}): no parameter {n_param!r}: the chassis unit cannot be told it has {system.n_wheels} wheels")
+            problems.append(
+                f"{CHASSIS} ({chassis_fmu.path.name}): no parameter {n_param!r}: the chassis unit cannot be told it has {system.n_wheels} wheels"
+            )
     except BaseException:
         for f in files.values():
             if f is not None:
@@ -254,7 +256,7 @@ def run_cosimulation(
     start_time: float = 0.0,
     output_interval: float | None = None,
     coupling: str = "gauss-seidel",
-    extrapolation: str = "hold",
+    extrapolation: str = "linear",
     events: Sequence[ParameterChange] = (),
     record: Sequence[str] | None = None,
     csv_path: str | Path | None = None,

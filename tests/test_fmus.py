@@ -89,7 +89,9 @@ def test_chassis_standalone_follows_the_closed_form_under_simulate_fmu(fmu_dir):
     fx, fz = 115.0, 4000 * 1.62 / 6
     fields = [("time", float)] + [(f"wheel{i}.{c}", float) for i in range(1, 7) for c in ("Fx", "Fz")]
     signal = np.array([(0.0, *([fx, fz] * 6))], dtype=fields)
-    res = fmpy.simulate_fmu(str(fmu_dir / "Chassis.fmu"), start_values={"vx0": 1.0}, input=signal, output=["vx", "X", "Y", "yaw", "z"], stop_time=2.0, step_size=0.01)
+    res = fmpy.simulate_fmu(
+        str(fmu_dir / "Chassis.fmu"), start_values={"vx0": 1.0}, input=signal, output=["vx", "X", "Y", "yaw", "z"], stop_time=2.0, step_size=0.01
+    )
     a = 6 * fx / 4600
     assert res["vx"][-1] == pytest.approx(1.0 + a * 2.0, rel=1e-12)
     assert res["X"][-1] == pytest.approx(2.0 + 0.5 * a * 4.0, rel=1e-12)
@@ -191,7 +193,7 @@ def test_instances_in_one_process_are_independent(fmu_dir):
         units[len(units)] = (tq, u, [])
     chassis = Driven(fmu_dir / "Chassis.fmu", name="chassis")
     for _ in range(25):
-        for tq, u, out in units.values():
+        for _tq, u, out in units.values():
             u.step(0.01)
             out.append(u.get(*u.recorded))
         chassis.step(0.01)
@@ -212,7 +214,8 @@ def test_fmus_run_without_the_project_importable(fmu_dir, tmp_path):
         sys.meta_path.insert(0, Block())
         import fmpy, numpy as np
         sig = np.array([(0.0, 1.0, 200.0)], dtype=[("time", float), ("hub_vx", float), ("torque", float)])
-        r = fmpy.simulate_fmu(r"{fmu_dir / 'WheelSuspension.fmu'}", start_values={{"omega0": 2.0}}, input=sig, output=["Fx_gross"], stop_time=0.5, step_size=0.01)
+        wheel = r"{fmu_dir / 'WheelSuspension.fmu'}"
+        r = fmpy.simulate_fmu(wheel, start_values={{"omega0": 2.0}}, input=sig, output=["Fx_gross"], stop_time=0.5, step_size=0.01)
         assert abs(0.5 * r["Fx_gross"][-1] - 200.0) < 1e-6, r["Fx_gross"][-1]
         r = fmpy.simulate_fmu(r"{fmu_dir / 'Chassis.fmu'}", start_values={{"vx0": 1.0}}, output=["X"], stop_time=0.5, step_size=0.01)
         assert r["X"][-1] > 0.4
