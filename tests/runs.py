@@ -19,7 +19,9 @@ from orchestrator.system import SystemSpec
 def reference(name: str, n: int, output_interval: float = 0.05, rtol: float = 1e-8, atol: float = 1e-9) -> RunResult:
     rover = Rover.default(n)
     m = thesis_maneuver(name, rover)
-    return simulate_reference(rover, m.inputs, initial_speed=m.initial_speed, stop_time=m.duration, output_interval=output_interval, rtol=rtol, atol=atol)
+    return simulate_reference(
+        rover, m.inputs, initial_speed=m.initial_speed, stop_time=m.duration, output_interval=output_interval, rtol=rtol, atol=atol
+    )
 
 
 @functools.cache
