@@ -5,24 +5,98 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from collections.abc import Sequence
+from pathlib import Path
 
-from .static import format_static_table, static_table
+from .fmi import FmuError
+from .master import ConfigurationError
+from .scenario import ScenarioError
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+DEMO_SCENARIOS = ("static_table", "accel_coast_6w", "accel_coast_8w", "front_steer", "double_steer", "motor_loss")
+DEMO_COMPARISONS = {"compare_accel_coast_6w_8w": ("accel_coast_6w", "accel_coast_8w"), "compare_front_double_steer": ("front_steer", "double_steer")}
 
 
 def _static(args: argparse.Namespace) -> int:
+    from .static import format_static_table, static_table
+
     rows = static_table(tuple(args.wheels))
     print(json.dumps(rows, indent=2) if args.json else format_static_table(rows))
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from .runner import print_summary, run_scenario
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
+    out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
+    outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet)
+    print_summary(outcome)
+    return 0 if outcome.status == "ok" else 1
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from .compare import compare_runs
+
+    print(compare_runs([Path(d) for d in args.runs], Path(args.out)))
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .compare import compare_runs
+    from .runner import ensure_fmus, print_summary, run_scenario
+    from .scenario import load_scenario
+    from .system import default_fmu_dir
+
+    out = Path(args.out)
+    ensure_fmus(default_fmu_dir())
+    failed = []
+    for name in DEMO_SCENARIOS:
+        scenario = load_scenario(SCENARIO_DIR / f"{name}.toml")
+        print(f"== {name}: {scenario.description}")
+        outcome = run_scenario(scenario, out / name, progress=not args.quiet)
+        print_summary(outcome)
+        if outcome.status != "ok":
+            failed.append(name)
+    for name, (a, b) in DEMO_COMPARISONS.items():
+        if a in failed or b in failed:
+            continue
+        print(f"== {name}")
+        print(compare_runs([out / a, out / b], out / name))
+    print(f"demo results in {out}/" + (f"; failed: {', '.join(failed)}" if failed else ""))
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rover-cosim", description="Modular co-simulation of a pressurized lunar rover.")
+    parser = argparse.ArgumentParser(prog="rover-cosim", description="Modular FMI co-simulation of a pressurized lunar rover.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
+
     static = sub.add_parser("static", help="static wheel load, sinkage, resistances and T_min per configuration (Table 5.4)")
     static.add_argument("--wheels", type=int, nargs="+", default=[4, 6, 8], help="wheel counts (even, >= 4)")
     static.add_argument("--json", action="store_true", help="print JSON instead of a table")
     static.set_defaults(handler=_static)
+
+    run = sub.add_parser("run", help="run a scenario file: results.csv, summary.json and figures/")
+    run.add_argument("scenario", help="scenario TOML file (see scenarios/)")
+    run.add_argument("--out", help="output folder (default: runs/<scenario name>)")
+    run.add_argument("--step", type=float, help="communication step [s], overriding the file's")
+    run.add_argument("--wheels", type=int, help="wheel count, overriding the file's; N-dependent defaults are re-derived")
+    run.add_argument("--reference", action="store_true", help="solve the monolithic reference instead of co-simulating the FMUs")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(handler=_run)
+
+    compare = sub.add_parser("compare", help="overlay runs and print their key figures side by side")
+    compare.add_argument("runs", nargs="+", help="run folders written by 'rover-cosim run'")
+    compare.add_argument("--out", default="runs/comparison", help="folder for the overlay figures (default: runs/comparison)")
+    compare.set_defaults(handler=_compare)
+
+    demo = sub.add_parser("demo", help="build the FMUs and run every thesis maneuver, with the 6/8-wheel comparison")
+    demo.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
+    demo.add_argument("--quiet", action="store_true", help="no progress bars")
+    demo.set_defaults(handler=_demo)
     return parser
 
 
@@ -30,9 +104,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except ValueError as exc:
-        print(f"rover-cosim {args.command}: {exc}", file=sys.stderr)
+    except (ScenarioError, ConfigurationError, FmuError, ValueError) as exc:
+        if args.debug:
+            traceback.print_exc()
+        message = str(exc) if not isinstance(exc, ConfigurationError) else "; ".join(exc.problems)
+        print(f"rover-cosim {args.command}: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"rover-cosim {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

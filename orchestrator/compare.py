@@ -1,0 +1,38 @@
+"""``rover-cosim compare``: overlay runs and tabulate their key figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .figures import plot_comparison
+from .results import RunResult
+
+
+def load_run(folder: Path) -> tuple[str, RunResult, int, dict]:
+    summary_path = folder / "summary.json"
+    csv = folder / "results.csv"
+    if not summary_path.is_file() or not csv.is_file():
+        raise ValueError(f"{folder}: not a run folder (expected summary.json and results.csv)")
+    summary = json.loads(summary_path.read_text())
+    n = int(summary["scenario"]["n_wheels"])
+    label = f"{summary['scenario']['name']} ({n} wheels)"
+    return label, RunResult.from_csv(csv), n, summary
+
+
+def compare_runs(folders: list[Path], out_dir: Path) -> str:
+    """Write overlay figures into ``out_dir`` and return the key-figure table."""
+    runs = [load_run(f) for f in folders]
+    plot_comparison([(label, result, n) for label, result, n, _ in runs], out_dir)
+    keys: list[str] = []
+    for *_, summary in runs:
+        keys += [k for k in summary.get("key_figures", {}) if k not in keys]
+    width = max(len(label) for label, *_ in runs)
+    width = max(width, 14)
+    header = f"{'':<24}" + "".join(f"{label:>{width + 2}}" for label, *_ in runs)
+    lines = [header]
+    for key in keys:
+        cells = "".join(f"{summary.get('key_figures', {}).get(key, float('nan')):>{width + 2}.6g}" for *_, summary in runs)
+        lines.append(f"{key:<24}{cells}")
+    lines.append(f"figures in {out_dir}/")
+    return "\n".join(lines)

@@ -1,0 +1,174 @@
+"""The thesis' figures for a run, and overlays of several runs (Chapter 5)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from chassis_fmu.dynamics import wheel_label  # noqa: E402
+
+from .results import RunResult  # noqa: E402
+
+DEG = 180.0 / math.pi
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A plotted quantity: its recorded name, axis label and display scale."""
+
+    variable: str
+    label: str
+    scale: float = 1.0
+
+
+CHASSIS_FIGURES: dict[str, list[Signal]] = {
+    "velocity": [Signal("vx", "longitudinal velocity $v_x$ [m/s]"), Signal("vy", "lateral velocity $v_y$ [m/s]")],
+    "acceleration": [Signal("ax", "longitudinal acceleration $a_x$ [m/s²]"), Signal("ay", "lateral acceleration $a_y$ [m/s²]")],
+    "pitch": [Signal("pitch", "pitch θ [deg] (nose down +)", DEG)],
+    "roll": [Signal("roll", "roll φ [deg] (left side up +)", DEG)],
+    "yaw": [Signal("yaw", "yaw ψ [deg]", DEG), Signal("yaw_rate", "yaw rate r [deg/s]", DEG)],
+}
+
+WHEEL_FIGURES: dict[str, Signal] = {
+    "wheel_load": Signal("wheel_load", "vertical wheel load W [N]"),
+    "sinkage": Signal("sinkage", "sinkage z [mm]", 1e3),
+    "Fx_wheel": Signal("Fx_wheel", "net longitudinal force $F_{x,net}$ (wheel frame) [N]"),
+    "Fy_wheel": Signal("Fy_wheel", "net lateral force $F_{y,net}$ (wheel frame) [N]"),
+    "slip": Signal("slip", "slip ratio s [-]"),
+    "slip_angle": Signal("slip_angle", "slip angle α [deg]", DEG),
+    "traction": Signal("traction", "gross traction H [N]"),
+    "omega": Signal("omega", "wheel angular velocity ω [rad/s]"),
+}
+
+
+def _wheel_style(index: int, n_wheels: int) -> dict:
+    axle = (index - 1) // 2
+    colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, max(n_wheels // 2, 2)))
+    return {"color": colours[axle], "linestyle": "-" if index % 2 else "--"}
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _has(result: RunResult, name: str) -> bool:
+    return name in result.signals
+
+
+def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str = "") -> list[Path]:
+    """Write the run's figures into ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = result.time
+    written: list[Path] = []
+    if _has(result, "chassis.X") and _has(result, "chassis.Y"):
+        fig, ax = plt.subplots(figsize=(7, 5))
+        ax.plot(result["chassis.X"], result["chassis.Y"], color="tab:blue")
+        ax.plot(result["chassis.X"][0], result["chassis.Y"][0], "o", color="tab:green", label="start")
+        ax.plot(result["chassis.X"][-1], result["chassis.Y"][-1], "s", color="tab:red", label="end")
+        ax.set_xlabel("X [m]")
+        ax.set_ylabel("Y [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{title} — trajectory of the CoG".strip(" —"))
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        written.append(_save(fig, out / "trajectory.png"))
+    for name, signals in CHASSIS_FIGURES.items():
+        present = [s for s in signals if _has(result, f"chassis.{s.variable}")]
+        if not present:
+            continue
+        fig, axes = plt.subplots(len(present), 1, figsize=(8, 3.2 * len(present)), sharex=True, squeeze=False)
+        for ax, s in zip(axes[:, 0], present):
+            ax.plot(t, result[f"chassis.{s.variable}"] * s.scale, color="tab:blue")
+            ax.set_ylabel(s.label)
+            ax.grid(True, alpha=0.3)
+        axes[-1, 0].set_xlabel("time [s]")
+        axes[0, 0].set_title(f"{title} — {name}".strip(" —"))
+        written.append(_save(fig, out / f"{name}.png"))
+    for name, s in WHEEL_FIGURES.items():
+        indices = [i for i in range(1, n_wheels + 1) if _has(result, f"wheel{i}.{s.variable}")]
+        if not indices:
+            continue
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        for i in indices:
+            ax.plot(t, result[f"wheel{i}.{s.variable}"] * s.scale, label=f"{i}: {wheel_label(i, n_wheels)}", **_wheel_style(i, n_wheels))
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(s.label)
+        ax.set_title(f"{title} — {s.label.split(' [')[0]}".strip(" —"))
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", ncol=2)
+        written.append(_save(fig, out / f"{name}.png"))
+    if any(_has(result, f"wheel{i}.torque") for i in range(1, n_wheels + 1)):
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        for i in range(1, n_wheels + 1):
+            style = _wheel_style(i, n_wheels)
+            label = f"{i}: {wheel_label(i, n_wheels)}"
+            if _has(result, f"wheel{i}.torque"):
+                ax1.plot(t, result[f"wheel{i}.torque"], label=label, **style)
+            if _has(result, f"wheel{i}.steer"):
+                ax2.plot(t, result[f"wheel{i}.steer"] * DEG, label=label, **style)
+        ax1.set_ylabel("driving torque T [N m]")
+        ax2.set_ylabel("steering angle δ [deg]")
+        ax2.set_xlabel("time [s]")
+        ax1.set_title(f"{title} — inputs".strip(" —"))
+        for ax in (ax1, ax2):
+            ax.grid(True, alpha=0.3)
+        ax1.legend(fontsize="small", ncol=2)
+        written.append(_save(fig, out / "inputs.png"))
+    return written
+
+
+def plot_comparison(runs: Sequence[tuple[str, RunResult, int]], out_dir: str | Path) -> list[Path]:
+    """Overlay runs (label, result, wheel count): chassis signals on shared axes,
+    per-wheel signals side by side, one panel per run (as Fig. 5.8-5.13)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    colours = plt.get_cmap("tab10")
+    if all(_has(r, "chassis.X") for _, r, _ in runs):
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for k, (label, r, _) in enumerate(runs):
+            ax.plot(r["chassis.X"], r["chassis.Y"], label=label, color=colours(k))
+        ax.set_xlabel("X [m]")
+        ax.set_ylabel("Y [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        ax.set_title("trajectory")
+        written.append(_save(fig, out / "trajectory.png"))
+    for name, signals in CHASSIS_FIGURES.items():
+        fig, axes = plt.subplots(len(signals), 1, figsize=(8, 3.2 * len(signals)), sharex=True, squeeze=False)
+        for ax, s in zip(axes[:, 0], signals):
+            for k, (label, r, _) in enumerate(runs):
+                if _has(r, f"chassis.{s.variable}"):
+                    ax.plot(r.time, r[f"chassis.{s.variable}"] * s.scale, label=label, color=colours(k))
+            ax.set_ylabel(s.label)
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize="small")
+        axes[-1, 0].set_xlabel("time [s]")
+        axes[0, 0].set_title(name)
+        written.append(_save(fig, out / f"{name}.png"))
+    for name, s in WHEEL_FIGURES.items():
+        fig, axes = plt.subplots(1, len(runs), figsize=(6 * len(runs), 4.5), sharey=True, squeeze=False)
+        for ax, (label, r, n) in zip(axes[0], runs):
+            for i in range(1, n + 1):
+                if _has(r, f"wheel{i}.{s.variable}"):
+                    ax.plot(r.time, r[f"wheel{i}.{s.variable}"] * s.scale, label=f"{i}: {wheel_label(i, n)}", **_wheel_style(i, n))
+            ax.set_title(label)
+            ax.set_xlabel("time [s]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize="x-small", ncol=2)
+        axes[0, 0].set_ylabel(s.label)
+        written.append(_save(fig, out / f"{name}.png"))
+    return written

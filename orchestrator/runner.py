@@ -1,0 +1,174 @@
+"""Running a scenario end to end: FMUs, co-simulation (or reference), results, summary, figures."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+import time as wallclock
+from dataclasses import dataclass
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+from typing import Any
+
+from .build import build_fmus, fmus_up_to_date
+from .figures import plot_run
+from .master import CoSimulationError, run_cosimulation
+from .reference import simulate_reference
+from .results import RunResult
+from .scenario import Scenario, ScenarioError
+from .static import format_static_table, static_table
+from .summary import key_figures
+from .system import default_fmu_dir
+
+
+@dataclass
+class RunOutcome:
+    out_dir: Path
+    status: str  # "ok" or "failed"
+    reason: str | None
+    summary: dict[str, Any]
+    result: RunResult | None
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for package in ("rover-cosim", "fmpy", "pythonfmu", "numpy", "scipy", "matplotlib"):
+        try:
+            out[package] = importlib_metadata.version(package)
+        except importlib_metadata.PackageNotFoundError:
+            out[package] = "not installed"
+    return out
+
+
+def ensure_fmus(fmu_dir: Path, log=print) -> None:
+    """Build the default FMUs into ``fmu_dir`` unless they are there and current."""
+    if not fmus_up_to_date(fmu_dir):
+        log(f"building the FMUs into {fmu_dir}/ ...")
+        build_fmus(fmu_dir)
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_suffix(".json.part")
+    tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
+    tmp.replace(path)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {value!r}")
+
+
+def run_scenario(
+    scenario: Scenario,
+    out_dir: str | Path,
+    *,
+    reference: bool = False,
+    fmu_dir: Path | None = None,
+    progress: bool = True,
+    figures: bool = True,
+    log=print,
+) -> RunOutcome:
+    """Run ``scenario`` and write ``results.csv``, ``summary.json`` and ``figures/`` into ``out_dir``.
+
+    The summary is written whatever happens: a failed run is marked
+    ``status = "failed"`` with its reason, and the CSV holds every step up to
+    the failure.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if scenario.kind == "static":
+        return _run_static(scenario, out, log)
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+    summary: dict[str, Any] = {
+        "status": "running",
+        "reason": None,
+        "solver": "reference" if reference else "co-simulation",
+        "scenario": scenario.as_dict(),
+        "versions": versions(),
+        "step_size": scenario.step_size,
+        "stop_time": scenario.duration,
+    }
+    csv = out / "results.csv"
+    system = scenario.system(fmu_dir)
+    inputs = scenario.inputs(system.rover)
+    result: RunResult | None = None
+    status, reason = "ok", None
+    t0 = wallclock.perf_counter()
+    try:
+        if reference:
+            if scenario.parameter_events():
+                raise ScenarioError(scenario.file, "events", "parameter events are not supported by --reference (motor failures are)")
+            if any(u.get("fmu") for u in scenario.units.values()):
+                raise ScenarioError(scenario.file, "units", "--reference solves the project's own equations; it cannot stand in for third-party FMUs")
+            result = simulate_reference(
+                system.rover, inputs, initial_speed=scenario.initial_speed, stop_time=scenario.duration,
+                output_interval=scenario.output_interval or scenario.step_size,
+            )
+            result.to_csv(csv)
+            summary["steps"] = None
+        else:
+            if system.chassis.fmu is None or any(w.fmu is None for w in system.wheels):
+                ensure_fmus(fmu_dir, log)
+            result = run_cosimulation(
+                system, inputs, stop_time=scenario.duration, step_size=scenario.step_size, output_interval=scenario.output_interval,
+                coupling=scenario.coupling, extrapolation=scenario.extrapolation, events=scenario.parameter_events(),
+                record=scenario.record, csv_path=csv, progress=progress,
+            )
+            summary["steps"] = result.metadata.get("steps")
+            summary["fmus"] = result.metadata.get("fmus")
+            summary["skipped_parameters"] = result.metadata.get("skipped_parameters")
+    except CoSimulationError as exc:
+        status, reason = "failed", str(exc)
+        result = exc.result
+        summary["fmus"] = result.metadata.get("fmus")
+    except KeyboardInterrupt:
+        status, reason = "failed", "interrupted"
+    except Exception as exc:  # anything else still leaves a summary behind
+        status, reason = "failed", f"{type(exc).__name__}: {exc}"
+        if isinstance(exc, ScenarioError):
+            summary["status"], summary["reason"] = status, reason
+            _write_json(out / "summary.json", summary)
+            raise
+    wall = wallclock.perf_counter() - t0
+    summary.update(status=status, reason=reason, wall_time_s=wall, real_time_factor=scenario.duration / wall if status == "ok" and wall > 0 else None)
+    if result is not None:
+        summary["key_figures"] = key_figures(result, scenario.n_wheels)
+        summary["recorded_until"] = float(result.time[-1]) if len(result.time) else None
+    _write_json(out / "summary.json", summary)
+    if figures and result is not None and len(result.time) > 1:
+        plot_run(result, scenario.n_wheels, out / "figures", title=f"{scenario.name} ({scenario.n_wheels} wheels)")
+    return RunOutcome(out, status, reason, summary, result)
+
+
+def _run_static(scenario: Scenario, out: Path, log) -> RunOutcome:
+    rows = static_table(scenario.static_wheels)
+    with (out / "static.csv").open("w") as f:
+        f.write(",".join(rows[0]) + "\n")
+        for row in rows:
+            f.write(",".join(repr(v) for v in row.values()) + "\n")
+    log(format_static_table(rows))
+    summary = {"status": "ok", "reason": None, "solver": "static", "scenario": scenario.as_dict(), "versions": versions(), "table": rows}
+    _write_json(out / "summary.json", summary)
+    return RunOutcome(out, "ok", None, summary, None)
+
+
+def print_summary(outcome: RunOutcome, stream=sys.stdout) -> None:
+    s = outcome.summary
+    if s.get("solver") == "static":
+        return
+    lines = [f"{s['scenario']['name']}: {outcome.status}" + (f" ({outcome.reason})" if outcome.reason else "")]
+    if s.get("wall_time_s") is not None:
+        rtf = s.get("real_time_factor")
+        steps = s.get("steps")
+        lines.append(
+            f"  wall time {s['wall_time_s']:.2f} s" + (f", {steps} steps" if steps else "") + (f", real-time factor {rtf:.1f}" if rtf else "")
+        )
+    for key, value in s.get("key_figures", {}).items():
+        lines.append(f"  {key:<22} {value:.6g}")
+    lines.append(f"  results in {outcome.out_dir}/")
+    print("\n".join(lines), file=stream)

@@ -1,0 +1,481 @@
+"""Scenario files: a maneuver (or the static table) as TOML, mapped onto the system API.
+
+Every key is checked: unknown keys, wrong types, missing fields and
+impossible values raise :class:`ScenarioError`, whose message is one line
+naming the file, the key path and what was expected. The format is documented
+in the README with a complete example; ``scenarios/`` holds the thesis' maneuvers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import tomllib
+
+from chassis_fmu.dynamics import wheel_label
+from wheel_fmu.soil import Soil
+
+from .inputs import DriveInputs, Schedule
+from .master import COUPLINGS, EXTRAPOLATIONS, ParameterChange
+from .rover import Rover
+from .system import PortMapping, SystemSpec, UnitSpec
+
+KINDS = ("maneuver", "static")
+DRIVES = ("AWD", "FWD", "RWD")
+STEERINGS = ("front", "double", "none")
+TORQUE_UNITS = ("T_min", "N.m")
+KMH = 1.0 / 3.6
+
+_CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "x_front", "x_rear",
+                 "half_track_left", "half_track_right", "roll_arm", "pitch_arm", "gravity"}
+_WHEEL_KEYS = {"natural_frequency", "damping_ratio", "wheel_radius", "wheel_width", "spin_inertia", "suspension_stiffness",
+               "suspension_damping", "radial_stiffness", "sprung_load", "v_eps", "max_substep", "spin_tolerance"}
+_SOIL_KEYS = {"n", "k_c", "k_phi", "cohesion", "friction_angle", "friction_angle_deg", "unit_weight", "shear_modulus", "K_c", "K_gamma"}
+_SIGNED = {"roll_arm", "pitch_arm"}
+_POSITIVE = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "wheel_radius", "wheel_width",
+             "spin_inertia", "natural_frequency", "radial_stiffness", "sprung_load", "v_eps", "spin_tolerance", "gravity",
+             "k_phi", "unit_weight", "shear_modulus"}
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run: ``file: key: what was expected``."""
+
+    def __init__(self, file: Path | str, key: str, expected: str) -> None:
+        self.file, self.key, self.expected = str(file), key, expected
+        super().__init__(f"{file}: {key}: {expected}" if key else f"{file}: {expected}")
+
+
+class _Table:
+    """A TOML table being read: every key must be consumed, or it is an error."""
+
+    def __init__(self, data: Mapping[str, Any], path: str, file: Path) -> None:
+        self.data = dict(data)
+        self.path = path
+        self.file = file
+        self.seen: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def error(self, name: str, expected: str) -> ScenarioError:
+        return ScenarioError(self.file, self.key(name), expected)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = None) -> Any:
+        self.seen.add(name)
+        return self.data.get(name, default)
+
+    def number(self, name: str, default: float | None = None, *, required: bool = False, positive: bool = False,
+               minimum: float | None = None, maximum: float | None = None) -> float | None:
+        if name not in self.data:
+            if required:
+                raise self.error(name, "missing; expected a number")
+            self.seen.add(name)
+            return default
+        value = self.raw(name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(name, f"expected a number, got {type(value).__name__} {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(name, f"expected a finite number, got {value!r}")
+        if positive and value <= 0.0:
+            raise self.error(name, f"expected a positive number, got {value!r}")
+        if minimum is not None and value < minimum:
+            raise self.error(name, f"expected a number >= {minimum:g}, got {value!r}")
+        if maximum is not None and value > maximum:
+            raise self.error(name, f"expected a number <= {maximum:g}, got {value!r}")
+        return value
+
+    def integer(self, name: str, default: int | None = None, *, required: bool = False) -> int | None:
+        if name not in self.data:
+            if required:
+                raise self.error(name, "missing; expected an integer")
+            self.seen.add(name)
+            return default
+        value = self.raw(name)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"expected an integer, got {type(value).__name__} {value!r}")
+        return value
+
+    def string(self, name: str, default: str | None = None, *, choices: tuple[str, ...] | None = None, required: bool = False) -> str | None:
+        if name not in self.data:
+            if required:
+                raise self.error(name, "missing; expected a string" + (f" (one of {', '.join(choices)})" if choices else ""))
+            self.seen.add(name)
+            return default
+        value = self.raw(name)
+        if not isinstance(value, str):
+            raise self.error(name, f"expected a string, got {type(value).__name__} {value!r}")
+        if choices and value not in choices:
+            raise self.error(name, f"expected one of {', '.join(choices)}, got {value!r}")
+        return value
+
+    def table(self, name: str) -> _Table:
+        value = self.raw(name, {})
+        if not isinstance(value, Mapping):
+            raise self.error(name, f"expected a table, got {type(value).__name__} {value!r}")
+        return _Table(value, self.key(name), self.file)
+
+    def numbers(self, name: str, *, required: bool = True) -> list[float]:
+        if name not in self.data:
+            if required:
+                raise self.error(name, "missing; expected a list of numbers")
+            self.seen.add(name)
+            return []
+        value = self.raw(name)
+        if not isinstance(value, list) or not value:
+            raise self.error(name, f"expected a non-empty list of numbers, got {value!r}")
+        out = []
+        for i, v in enumerate(value):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+                raise ScenarioError(self.file, f"{self.key(name)}[{i}]", f"expected a finite number, got {v!r}")
+            out.append(float(v))
+        return out
+
+    def done(self) -> None:
+        unknown = sorted(set(self.data) - self.seen)
+        if unknown:
+            raise self.error(unknown[0], "unknown key" + (f" (known here: {', '.join(sorted(self.seen))})" if self.seen else ""))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scenario as read from its file, with its defaults filled in."""
+
+    file: Path
+    name: str
+    description: str
+    kind: str
+    n_wheels: int
+    duration: float = 0.0
+    step_size: float = 0.005
+    output_interval: float | None = None
+    coupling: str = "gauss-seidel"
+    extrapolation: str = "linear"
+    initial_speed: float = 0.0
+    drive: str = "AWD"
+    steering: str = "front"
+    chassis_overrides: dict[str, float] = field(default_factory=dict)
+    wheel_overrides: dict[str, float] = field(default_factory=dict)
+    soil_overrides: dict[str, float] = field(default_factory=dict)
+    per_wheel: dict[int | str, dict[str, float]] = field(default_factory=dict)
+    units: dict[str, dict[str, Any]] = field(default_factory=dict)
+    torque: Schedule = field(default_factory=Schedule)
+    torque_unit: str = "T_min"
+    steer: Schedule = field(default_factory=Schedule)
+    events: tuple[dict[str, Any], ...] = ()
+    record: tuple[str, ...] | None = None
+    static_wheels: tuple[int, ...] = (4, 6, 8)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The scenario as run (JSON-able), for the run's summary."""
+        return {
+            "file": str(self.file), "name": self.name, "description": self.description, "kind": self.kind,
+            "n_wheels": self.n_wheels, "duration": self.duration, "step_size": self.step_size,
+            "output_interval": self.output_interval, "coupling": self.coupling, "extrapolation": self.extrapolation,
+            "initial_speed": self.initial_speed, "drive": self.drive, "steering": self.steering,
+            "chassis": self.chassis_overrides, "wheels": self.wheel_overrides, "soil": self.soil_overrides,
+            "wheel": {str(k): v for k, v in self.per_wheel.items()}, "units": self.units,
+            "torque": {"unit": self.torque_unit, "times": list(self.torque.times), "values": list(self.torque.values),
+                       "interpolation": self.torque.interpolation},
+            "steer": {"times": list(self.steer.times), "values_deg": [math.degrees(v) for v in self.steer.values],
+                      "interpolation": self.steer.interpolation},
+            "events": list(self.events), "record": list(self.record) if self.record else None,
+            "static_wheels": list(self.static_wheels),
+        }
+
+    # --- mapping onto the system API ---------------------------------------
+
+    def wheel_index(self, ref: int | str, key: str) -> int:
+        """1-based index of a wheel given by number or position label (``rear-left``)."""
+        labels = {wheel_label(i, self.n_wheels): i for i in range(1, self.n_wheels + 1)}
+        if isinstance(ref, int) and not isinstance(ref, bool):
+            if 1 <= ref <= self.n_wheels:
+                return ref
+            raise ScenarioError(self.file, key, f"expected a wheel number 1..{self.n_wheels}, got {ref}")
+        if isinstance(ref, str):
+            if ref in labels:
+                return labels[ref]
+            if ref.isdigit() and 1 <= int(ref) <= self.n_wheels:
+                return int(ref)
+        raise ScenarioError(self.file, key, f"expected a wheel number 1..{self.n_wheels} or one of {', '.join(labels)}, got {ref!r}")
+
+    def rover(self) -> Rover:
+        soil = Soil()
+        soil_values = dict(self.soil_overrides)
+        if "friction_angle_deg" in soil_values:
+            soil_values["friction_angle"] = math.radians(soil_values.pop("friction_angle_deg"))
+        soil = replace(soil, **soil_values)
+        per_wheel = {}
+        for ref, values in self.per_wheel.items():
+            index = self.wheel_index(ref, f"wheel.{ref}")
+            values = dict(values)
+            unit_soil = {k[5:]: values.pop(k) for k in list(values) if k.startswith("soil.")}
+            if "friction_angle_deg" in unit_soil:
+                unit_soil["friction_angle"] = math.radians(unit_soil.pop("friction_angle_deg"))
+            if unit_soil:
+                values["soil"] = replace(soil, **unit_soil)
+            per_wheel[index] = values
+        try:
+            return Rover.default(self.n_wheels, soil=soil, chassis=self.chassis_overrides, wheels=self.wheel_overrides, wheel=per_wheel)
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(self.file, "vehicle", str(exc)) from None
+
+    def driven_wheels(self) -> tuple[int, ...]:
+        n = self.n_wheels
+        return {"AWD": tuple(range(1, n + 1)), "FWD": (1, 2), "RWD": (n - 1, n)}[self.drive]
+
+    def inputs(self, rover: Rover) -> DriveInputs:
+        n = self.n_wheels
+        torque = self.torque.scaled(rover.minimum_torque()) if self.torque_unit == "T_min" else self.torque
+        zero = Schedule.constant(0.0)
+        driven = self.driven_wheels()
+        torques = [torque if i in driven else zero for i in range(1, n + 1)]
+        for ev in self.events:
+            if "motor_failure" in ev:
+                index = ev["wheel_index"]
+                torques[index - 1] = _cut_at(torques[index - 1], ev["time"])
+        front, rear = (1, 2), (n - 1, n)
+        steers = []
+        for i in range(1, n + 1):
+            if self.steering != "none" and i in front:
+                steers.append(self.steer)
+            elif self.steering == "double" and i in rear:
+                steers.append(self.steer.scaled(-1.0))
+            else:
+                steers.append(zero)
+        return DriveInputs(tuple(torques), tuple(steers))
+
+    def parameter_events(self) -> list[ParameterChange]:
+        return [ParameterChange(ev["time"], ev["unit_name"], ev["parameter"], ev["value"]) for ev in self.events if "parameter" in ev]
+
+    def system(self, fmu_dir: Path | None = None) -> SystemSpec:
+        rover = self.rover()
+        specs = {}
+        for unit_name, unit in self.units.items():
+            fmu = unit.get("fmu")
+            specs[unit_name] = UnitSpec(
+                fmu=None if fmu in (None, "default") else Path(fmu),
+                port_map={k: (PortMapping(**v) if isinstance(v, dict) else v) for k, v in unit.get("port_map", {}).items()},
+                parameters=dict(unit.get("parameters", {})),
+            )
+        wheels = tuple(specs.get(f"wheel{i}", UnitSpec()) for i in range(1, self.n_wheels + 1))
+        return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, initial_speed=self.initial_speed, fmu_dir=fmu_dir)
+
+
+def _cut_at(schedule: Schedule, t: float) -> Schedule:
+    """``schedule`` until ``t``, zero from ``t`` on (a motor that fails at ``t``)."""
+    times = [x for x in schedule.times if x < t]
+    values = [v for x, v in zip(schedule.times, schedule.values) if x < t]
+    if schedule.interpolation == "linear" and times:
+        times.append(t)
+        values.append(schedule(t))
+        times.append(t)
+        values.append(0.0)
+        return Schedule(tuple(times), tuple(values), "linear")
+    return Schedule((*times, t) if times else (t,), (*values, 0.0) if times else (0.0,), "hold")
+
+
+def _schedule(table: _Table, values_key: str, *, degrees: bool = False) -> Schedule:
+    times = table.numbers("times")
+    values = table.numbers(values_key)
+    interpolation = table.string("interpolation", "hold", choices=("hold", "linear"))
+    if len(times) != len(values):
+        raise table.error(values_key, f"expected as many values as times ({len(times)}), got {len(values)}")
+    for i, (a, b) in enumerate(zip(times, times[1:]), start=1):
+        if b < a:
+            raise ScenarioError(table.file, f"{table.key('times')}[{i}]", f"expected times in increasing order, got {b} after {a}")
+    if times[0] < 0:
+        raise ScenarioError(table.file, f"{table.key('times')}[0]", f"expected a time >= 0, got {times[0]}")
+    if degrees:
+        for i, v in enumerate(values):
+            if abs(v) >= 90.0:
+                raise ScenarioError(table.file, f"{table.key(values_key)}[{i}]", f"expected a steering angle within +-90 deg, got {v}")
+        values = [math.radians(v) for v in values]
+    table.done()
+    return Schedule(tuple(times), tuple(values), interpolation)
+
+
+def _overrides(table: _Table, allowed: set[str]) -> dict[str, float]:
+    out = {}
+    for key in list(table.data):
+        if key not in allowed:
+            continue
+        positive = key in _POSITIVE
+        out[key] = table.number(key, positive=positive, minimum=None if positive or key in _SIGNED else 0.0)
+    if "friction_angle_deg" in out and not 0.0 < out["friction_angle_deg"] < 90.0:
+        raise table.error("friction_angle_deg", f"expected an angle in (0, 90) deg, got {out['friction_angle_deg']}")
+    table.done()
+    return out
+
+
+def _port_map(table: _Table) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in table.data.items():
+        table.seen.add(key)
+        if isinstance(value, str):
+            out[key] = value
+        elif isinstance(value, Mapping):
+            sub = _Table(value, table.key(key), table.file)
+            variable = sub.string("variable", required=True)
+            scale = sub.number("scale", 1.0)
+            offset = sub.number("offset", 0.0)
+            if scale == 0.0:
+                raise sub.error("scale", "expected a non-zero number")
+            sub.done()
+            out[key] = {"variable": variable, "scale": scale, "offset": offset}
+        else:
+            raise table.error(key, f"expected a variable name or a table {{ variable, scale, offset }}, got {value!r}")
+    return out
+
+
+def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:
+    """Read and check a scenario file; ``n_wheels`` / ``step_size`` override the file's.
+
+    A different wheel count re-derives every N-dependent default (SPEC §2).
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise ScenarioError(file, "", "no such scenario file")
+    try:
+        data = tomllib.loads(file.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(file, "", f"not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(file, "", "not a text file") from None
+    top = _Table(data, "", file)
+    name = top.string("name", file.stem)
+    description = top.string("description", "")
+    kind = top.string("kind", "maneuver", choices=KINDS)
+
+    vehicle = top.table("vehicle")
+    wheels = vehicle.integer("wheels", None, required=kind == "maneuver" and n_wheels is None)
+    if n_wheels is not None:
+        wheels = n_wheels
+        vehicle.seen.add("wheels")
+    if kind == "static":
+        static = top.table("static")
+        counts = static.raw("wheels", [4, 6, 8])
+        if not isinstance(counts, list) or not counts or not all(isinstance(c, int) and not isinstance(c, bool) for c in counts):
+            raise static.error("wheels", f"expected a list of wheel counts, got {counts!r}")
+        for c in counts:
+            if c < 4 or c % 2:
+                raise static.error("wheels", f"expected even wheel counts >= 4, got {c}")
+        static.done()
+        vehicle.done()
+        top.done()
+        counts = [wheels] if n_wheels is not None else counts
+        return Scenario(file, name, description, kind, counts[0], static_wheels=tuple(counts))
+    if wheels < 4 or wheels % 2:
+        raise ScenarioError(file, "vehicle.wheels", f"expected an even wheel count >= 4, got {wheels}")
+    drive = vehicle.string("drive", "AWD", choices=DRIVES)
+    steering = vehicle.string("steering", "front", choices=STEERINGS)
+    if vehicle.has("initial_speed") and vehicle.has("initial_speed_kmh"):
+        raise vehicle.error("initial_speed_kmh", "give either initial_speed [m/s] or initial_speed_kmh, not both")
+    v0 = vehicle.number("initial_speed", None, minimum=-20.0, maximum=20.0)
+    v0_kmh = vehicle.number("initial_speed_kmh", None, minimum=-72.0, maximum=72.0)
+    initial_speed = v0 if v0 is not None else (v0_kmh * KMH if v0_kmh is not None else 0.0)
+    vehicle.done()
+    probe = Scenario(file, name, description, kind, wheels)  # resolves wheel references while reading
+    chassis = _overrides(top.table("chassis"), _CHASSIS_KEYS)
+    soil = _overrides(top.table("soil"), _SOIL_KEYS)
+    wheel_table = top.table("wheel")
+    per_wheel: dict[int | str, dict[str, float]] = {}
+    for ref in [k for k, v in wheel_table.data.items() if isinstance(v, Mapping)]:
+        sub = wheel_table.table(ref)
+        values = _overrides(_Table({k: v for k, v in sub.data.items() if k != "soil"}, sub.path, file), _WHEEL_KEYS)
+        if "soil" in sub.data:
+            values.update({f"soil.{k}": v for k, v in _overrides(sub.table("soil"), _SOIL_KEYS).items()})
+        key = int(ref) if ref.isdigit() else ref
+        probe.wheel_index(key, wheel_table.key(ref))  # a wheel this rover has
+        per_wheel[key] = values
+    wheel_all = _overrides(_Table({k: v for k, v in wheel_table.data.items() if not isinstance(v, Mapping)}, wheel_table.path, file), _WHEEL_KEYS)
+
+    run = top.table("run")
+    duration = run.number("duration", required=True, positive=True)
+    step = run.number("step", 0.005, positive=True)
+    if step_size is not None:
+        step = step_size
+    if step > duration:
+        raise run.error("step", f"expected a step no longer than the duration ({duration} s), got {step}")
+    output_interval = run.number("output_interval", None, positive=True)
+    coupling = run.string("coupling", "gauss-seidel", choices=COUPLINGS)
+    extrapolation = run.string("extrapolation", "linear", choices=EXTRAPOLATIONS)
+    run.done()
+
+    inputs = top.table("inputs")
+    torque_table = inputs.table("torque")
+    torque_unit = torque_table.string("unit", "T_min", choices=TORQUE_UNITS)
+    torque = _schedule(torque_table, "values") if torque_table.data.keys() - {"unit"} else Schedule.constant(0.0)
+    steer_table = inputs.table("steer")
+    steer = _schedule(steer_table, "values_deg", degrees=True) if steer_table.data else Schedule.constant(0.0)
+    if steering == "none" and any(v != 0.0 for v in steer.values):
+        raise steer_table.error("values_deg", "the vehicle has steering = 'none', so the steering input must stay 0")
+    inputs.done()
+
+    units: dict[str, dict[str, Any]] = {}
+    units_table = top.table("units")
+    for unit_name in list(units_table.data):
+        sub = units_table.table(unit_name)
+        if unit_name != "chassis":
+            ref = unit_name[5:] if unit_name.startswith("wheel") and unit_name[5:].isdigit() else None
+            if ref is None or not 1 <= int(ref) <= wheels:
+                raise units_table.error(unit_name, f"expected 'chassis' or wheel1..wheel{wheels}")
+        entry: dict[str, Any] = {}
+        fmu = sub.string("fmu", "default")
+        if fmu != "default":
+            fmu_path = (file.parent / fmu).resolve() if not Path(fmu).is_absolute() else Path(fmu)
+            if not fmu_path.is_file():
+                raise sub.error("fmu", f"expected an FMU file, {fmu_path} does not exist")
+            entry["fmu"] = str(fmu_path)
+        entry["port_map"] = _port_map(sub.table("port_map"))
+        params = sub.table("parameters")
+        entry["parameters"] = {k: params.number(k) for k in list(params.data)}
+        params.done()
+        sub.done()
+        units[unit_name] = entry
+
+    events = []
+    raw_events = top.raw("events", [])
+    if not isinstance(raw_events, list):
+        raise ScenarioError(file, "events", f"expected an array of tables [[events]], got {raw_events!r}")
+    for i, ev in enumerate(raw_events):
+        if not isinstance(ev, Mapping):
+            raise ScenarioError(file, f"events[{i}]", f"expected a table, got {ev!r}")
+        t = _Table(ev, f"events[{i}]", file)
+        time = t.number("time", required=True, minimum=0.0, maximum=duration)
+        if t.has("motor_failure"):
+            ref = t.raw("motor_failure")
+            events.append({"time": time, "motor_failure": ref, "wheel_index": probe.wheel_index(ref, t.key("motor_failure"))})
+        elif t.has("parameter"):
+            unit_ref = t.raw("unit")
+            if unit_ref is None:
+                raise t.error("unit", "missing; expected 'chassis', a wheel number or a wheel position")
+            unit_name = "chassis" if unit_ref == "chassis" else f"wheel{probe.wheel_index(unit_ref, t.key('unit'))}"
+            parameter = t.string("parameter", required=True)
+            value = t.number("value", required=True)
+            events.append({"time": time, "unit": unit_ref, "unit_name": unit_name, "parameter": parameter, "value": value})
+        else:
+            raise t.error("motor_failure", "missing; an event needs motor_failure = <wheel> or parameter = <name>")
+        t.done()
+
+    record_table = top.table("record")
+    record = None
+    if record_table.has("signals"):
+        signals = record_table.raw("signals")
+        if not isinstance(signals, list) or not all(isinstance(s, str) for s in signals) or not signals:
+            raise record_table.error("signals", f"expected a non-empty list of signal names or patterns, got {signals!r}")
+        record = tuple(signals)
+    record_table.done()
+    top.done()
+
+    return Scenario(
+        file, name, description, kind, wheels, duration, step, output_interval, coupling, extrapolation, initial_speed, drive,
+        steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
+    )
