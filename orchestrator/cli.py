@@ -32,7 +32,11 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
-    outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet)
+    try:
+        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet)
+    except (ConfigurationError, FmuError) as exc:
+        problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
+        raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
     print_summary(outcome)
     return 0 if outcome.status == "ok" else 1
 

@@ -19,6 +19,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
+from xml.etree import ElementTree
 
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
@@ -122,11 +123,15 @@ class FmuFile:
                 raise FmuError(f"{self.path}: no modelDescription.xml in the archive")
             _safe_extract(self.path, archive, self._tmp)
         try:
+            version = ElementTree.parse(self._tmp / "modelDescription.xml").getroot().get("fmiVersion")
+        except ElementTree.ParseError as exc:
+            raise FmuError(f"{self.path}: malformed modelDescription.xml: {exc}") from None
+        if version not in ("2.0", "3.0"):
+            raise FmuError(f"{self.path}: FMI version {version} is not supported (expected 2.0 or 3.0)")
+        try:
             md = read_model_description(str(self._tmp / "modelDescription.xml"), validate=False)
         except Exception as exc:  # fmpy raises plain Exceptions and lxml errors
             raise FmuError(f"{self.path}: malformed modelDescription.xml: {exc}") from None
-        if md.fmiVersion not in ("2.0", "3.0"):
-            raise FmuError(f"{self.path}: FMI version {md.fmiVersion} is not supported (expected 2.0 or 3.0)")
         if md.coSimulation is None:
             kinds = ", ".join(k for k in ("modelExchange", "scheduledExecution") if getattr(md, k, None) is not None) or "none"
             raise FmuError(f"{self.path}: not a co-simulation FMU (it supports: {kinds})")

@@ -14,7 +14,8 @@ from typing import Any
 
 from .build import build_fmus, fmus_up_to_date
 from .figures import plot_run
-from .master import CoSimulationError, run_cosimulation
+from .fmi import FmuError
+from .master import ConfigurationError, CoSimulationError, run_cosimulation
 from .reference import simulate_reference
 from .results import RunResult
 from .scenario import Scenario, ScenarioError
@@ -126,14 +127,12 @@ def run_scenario(
         status, reason = "failed", str(exc)
         result = exc.result
         summary["fmus"] = result.metadata.get("fmus")
+    except (ScenarioError, ConfigurationError, FmuError):
+        raise  # found before the first step: nothing was computed
     except KeyboardInterrupt:
         status, reason = "failed", "interrupted"
     except Exception as exc:  # anything else still leaves a summary behind
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
-        if isinstance(exc, ScenarioError):
-            summary["status"], summary["reason"] = status, reason
-            _write_json(out / "summary.json", summary)
-            raise
     wall = wallclock.perf_counter() - t0
     summary.update(status=status, reason=reason, wall_time_s=wall, real_time_factor=scenario.duration / wall if status == "ok" and wall > 0 else None)
     if result is not None:

@@ -12,7 +12,7 @@ from orchestrator.master import run_cosimulation
 from orchestrator.reference import simulate_reference
 from orchestrator.results import RunResult
 from orchestrator.rover import Rover
-from orchestrator.system import SystemSpec
+from orchestrator.scenario import load_scenario
 
 
 @functools.cache
@@ -24,12 +24,24 @@ def reference(name: str, n: int, output_interval: float = 0.05, rtol: float = 1e
     )
 
 
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_FILES = {
+    "accel_coast": "accel_coast_6w.toml",
+    "front_steer": "front_steer.toml",
+    "double_steer": "double_steer.toml",
+    "motor_loss": "motor_loss.toml",
+}
+
+
 @functools.cache
-def cosim(name: str, n: int, fmu_dir: Path, **options) -> RunResult:
-    rover = Rover.default(n)
-    m = thesis_maneuver(name, rover)
-    system = SystemSpec(rover, initial_speed=m.initial_speed, fmu_dir=fmu_dir)
-    return run_cosimulation(system, m.inputs, stop_time=m.duration, **options)
+def cosim(name: str, n: int, fmu_dir: Path) -> RunResult:
+    """The maneuver's scenario file (with ``--wheels n``) co-simulated with the built FMUs."""
+    scenario = load_scenario(SCENARIO_DIR / SCENARIO_FILES[name], n_wheels=n)
+    system = scenario.system(fmu_dir)
+    return run_cosimulation(
+        system, scenario.inputs(system.rover), stop_time=scenario.duration, step_size=scenario.step_size,
+        extrapolation=scenario.extrapolation, coupling=scenario.coupling,
+    )
 
 
 def relative_error(result: RunResult, ref: RunResult, name: str) -> float | None:
