@@ -24,6 +24,11 @@ from .master import COUPLINGS, EXTRAPOLATIONS, ParameterChange
 from .rover import Rover
 from .system import PortMapping, SystemSpec, UnitSpec
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
 KINDS = ("maneuver", "static")
 DRIVES = ("AWD", "FWD", "RWD")
 STEERINGS = ("front", "double", "none")
