@@ -9,12 +9,11 @@ in the README with a complete example; ``scenarios/`` holds the thesis' maneuver
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from chassis_fmu.dynamics import wheel_label
 from wheel_fmu.soil import Soil
