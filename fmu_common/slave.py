@@ -43,6 +43,26 @@ class PortSlave(Fmi2Slave):
                 ),
                 nested=False,
             )
+        self._getters = [v.getter for v in self.vars.values()]
+        self._setters = [v.setter or self._read_only(v.name) for v in self.vars.values()]
+
+    @staticmethod
+    def _read_only(name: str) -> Callable[[float], None]:
+        def refuse(_value: float) -> None:
+            raise TypeError(f"{name} is an output and cannot be set")
+
+        return refuse
+
+    # pythonfmu's own get_real/set_real look every variable up and check its
+    # type on each call; the port table fixes both, so index straight in.
+    def get_real(self, vrs: list[int]) -> list[float]:
+        getters = self._getters
+        return [getters[vr]() for vr in vrs]
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        setters = self._setters
+        for vr, value in zip(vrs, values):
+            setters[vr](value)
 
     def getter(self, port: Port) -> Callable[[], float]:
         raise NotImplementedError

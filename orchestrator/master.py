@@ -91,6 +91,8 @@ class BoundUnit:
         self.out_vrs = vr_array([p.variable.value_reference for p in self.outputs])
         self.out_values = real_array([0.0] * len(self.outputs))
         self.in_identity = all(p.scale == 1.0 and p.offset == 0.0 for p in self.inputs)
+        self._coupling_vrs = None
+        self._coupling_values = None
         self.out_identity = all(p.scale == 1.0 and p.offset == 0.0 for p in self.outputs)
 
     def write(self, values: list[float]) -> None:
@@ -107,6 +109,20 @@ class BoundUnit:
         if self.out_identity:
             return self.out_values[:]
         return [(v - p.offset) / p.scale for p, v in zip(self.outputs, self.out_values[:])]
+
+    def read_coupling(self) -> list[float]:
+        """The first ``n_coupling`` outputs only: what the other units need every step."""
+        if self._coupling_vrs is None:
+            return self.read()
+        self.instance.get_real(self._coupling_vrs, self._coupling_values)
+        if self.out_identity:
+            return self._coupling_values[:]
+        return [(v - p.offset) / p.scale for p, v in zip(self.outputs, self._coupling_values[:])]
+
+    def set_coupling_count(self, count: int) -> None:
+        if count < len(self.outputs):
+            self._coupling_vrs = vr_array([p.variable.value_reference for p in self.outputs[:count]])
+            self._coupling_values = real_array([0.0] * count)
 
 
 def _resolve(unit: str, fmu: FmuFile, contract: str, mapping: PortMapping, causality: str, unit_symbol: str, problems: list[str]) -> BoundPort | None:
@@ -312,6 +328,9 @@ def run_cosimulation(
     rows: list[list[float]] = []
     times: list[float] = []
     wheel_has_terrain = [len(w.inputs) > len(REQUIRED_WHEEL_INPUTS) for w in wheels]
+    for w in wheels:
+        w.set_coupling_count(len(REQUIRED_WHEEL_OUTPUTS))
+    chassis.set_coupling_count(hub_count)
     pending = sorted(events, key=lambda e: e.time)
     t_wall = wallclock.perf_counter()
     metadata: dict = {
@@ -332,10 +351,10 @@ def run_cosimulation(
     def exchange(t: float, record_now: bool) -> None:
         torques, steers, terrain = inputs.at(t)
         if coupling == "jacobi":
-            hub = chassis.read()
-            outs = [w.read() for w in wheels]
+            hub = chassis.read_coupling()
+            outs = [w.read() if record_now else w.read_coupling() for w in wheels]
         else:
-            hub = chassis.read()
+            hub = chassis.read_coupling()
             outs = None
         forces: list[float] = []
         row: list[float] = []
@@ -346,7 +365,7 @@ def run_cosimulation(
                 values.append(terrain[i])
             if outs is None:
                 w.write(values)
-                out = w.read()
+                out = w.read() if record_now else w.read_coupling()
             else:
                 out = outs[i]
                 w.write(values)
@@ -377,18 +396,39 @@ def run_cosimulation(
     coupling_values: list = []
     previous: list = []
 
-    def hold_extrapolated() -> None:
-        """Set the values each unit holds over the step to u_k + (u_k - u_{k-1})/2,
-        a second-order estimate of the step's mean (driver inputs excepted)."""
+    def step_all(t: float) -> None:
+        """Step every unit from t to t + h.
+
+        With ``hold`` each unit holds the inputs of the exchange at t. With
+        ``linear``, the wheels hold u_k + (u_k - u_(k-1))/2 of their hub inputs,
+        a second-order estimate of the step's mean; under Gauss-Seidel the
+        wheels then step first and the chassis holds the mean of their forces
+        at t and at t + h (the trapezoid over the step, which follows the
+        wheels' fast spin-up within the step), under Jacobi the extrapolated
+        mean of the forces.
+        """
+        if extrapolation == "hold":
+            for u in step_units:
+                u.instance.do_step(t, step_size)
+            return
         if previous:
             for i, w in enumerate(wheels):
                 now, before = coupling_values[i], previous[i]
-                held = [a + 0.5 * (a - b) for a, b in zip(now[:4], before[:4])] + now[4:]
-                w.in_values[:] = held
+                w.in_values[:] = [a + 0.5 * (a - b) for a, b in zip(now[:4], before[:4])] + now[4:]
                 w.instance.set_real(w.in_vrs, w.in_values)
-            now, before = coupling_values[-1], previous[-1]
-            chassis.in_values[:] = [a + 0.5 * (a - b) for a, b in zip(now, before)]
-            chassis.instance.set_real(chassis.in_vrs, chassis.in_values)
+        forces_now = coupling_values[-1]
+        if coupling == "gauss-seidel":
+            ahead: list[float] = []
+            for w in wheels:
+                w.instance.do_step(t, step_size)
+                ahead += w.read_coupling()[:3]
+            chassis.write([0.5 * (a + b) for a, b in zip(forces_now, ahead)])
+            chassis.instance.do_step(t, step_size)
+        else:
+            if previous:
+                chassis.write([a + 0.5 * (a - b) for a, b in zip(forces_now, previous[-1])])
+            for u in step_units:
+                u.instance.do_step(t, step_size)
         previous[:] = [list(v) for v in coupling_values]
 
     def apply_events(t: float) -> None:
@@ -430,10 +470,7 @@ def run_cosimulation(
             exchange(t, record_now=(k % every == 0) or k == n_steps)
             if k == n_steps:
                 break
-            if extrapolation == "linear":
-                hold_extrapolated()
-            for u in step_units:
-                u.instance.do_step(t, step_size)
+            step_all(t)
             if on_step is not None:
                 on_step(t)
             if bar is not None and k % 200 == 0:

@@ -33,6 +33,7 @@ class WheelSuspension(PortSlave):
         self._params: WheelUnitParams | None = None
         self._state: WheelState | None = None  # None until initialization ends
         self._substep = 0.0
+        self._patch = None  # the contact at the end of the last step, a cache
         self._out = None
         super().__init__(**kwargs)
 
@@ -59,6 +60,7 @@ class WheelSuspension(PortSlave):
             def set_parameter(value: float) -> None:
                 self._values[name] = value
                 self._params = None
+                self._patch = None
                 self._out = None
 
             return set_parameter
@@ -75,7 +77,7 @@ class WheelSuspension(PortSlave):
 
     def _outputs(self):
         if self._out is None:
-            self._out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs))
+            self._out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs), self._patch)
         return self._out
 
     def exit_initialization_mode(self) -> None:
@@ -83,7 +85,9 @@ class WheelSuspension(PortSlave):
         self._out = None
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        self._state, self._substep = advance(self.params, self._current_state(), WheelInputs(*self._inputs), step_size, self._substep)
+        self._state, self._substep, self._patch = advance(
+            self.params, self._current_state(), WheelInputs(*self._inputs), step_size, self._substep, self._patch
+        )
         self._out = None
         return True
 
@@ -93,4 +97,5 @@ class WheelSuspension(PortSlave):
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else WheelState(*values["state"])
         self._substep = values["substep"]
+        self._patch = None
         self._out = None

@@ -36,7 +36,7 @@ class WheelUnitParams:
     gravity: float = 1.62
     v_eps: float = 0.01
     max_substep: float = 0.0
-    spin_tolerance: float = 1e-6
+    spin_tolerance: float = 1e-4
     soil: Soil = field(default_factory=Soil)
 
     @property
@@ -180,12 +180,18 @@ def net_wheel_forces(patch: Contact, Fx_gross: float, Fy_gross: float, alpha: fl
     return fx, fy
 
 
-def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs) -> WheelOutputs:
-    """All outputs of the unit at state ``x`` under inputs ``u``."""
+def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None = None) -> WheelOutputs:
+    """All outputs of the unit at state ``x`` under inputs ``u``.
+
+    ``patch`` may carry a contact computed before; it is used only if its load
+    is this state's.
+    """
     z_u, vz_u, omega = x
     hub_z, hub_vz, hub_vx, hub_vy, steer, _torque, terrain_z = u
     fz = suspension_force(p, hub_z, hub_vz, z_u, vz_u)
-    patch = contact(wheel_load(p, terrain_z, z_u), p.wheel_radius, p.wheel_width, p.soil)
+    load = wheel_load(p, terrain_z, z_u)
+    if patch is None or patch.wheel_load != load:
+        patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
     v_xw, v_yw = to_wheel_frame(hub_vx, hub_vy, steer)
     tr = traction(patch, p.wheel_radius * omega, v_xw, v_yw, p.soil, p.v_eps)
     fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
@@ -273,41 +279,46 @@ def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: 
     return z1, w1
 
 
-def _spin_step(p: WheelUnitParams, omega0: float, patch: Contact, v_xw: float, v_yw: float, torque: float, h: float) -> float:
+def _spin_step(
+    p: WheelUnitParams, omega0: float, patch: Contact, v_xw: float, v_yw: float, torque: float, h: float, guess: float | None = None
+) -> tuple[float, float]:
     """Backward-Euler update of J w' = T - r F_x,gross(w) with the hub velocity held.
 
     The wheel spin is stiff (time constant ~2 ms at 1 km/h, -> 0 at rest), so
     the update is implicit: G(w) = w - w0 - h/J (T - r F(w)) = 0, solved by
     Newton's method inside the bracket that |F| <= A c + W tan(phi) gives, with
     bisection as the fallback. G is non-decreasing in w, so the root is unique.
+    ``guess`` is where the iteration starts (default ``omega0``). Returns the
+    root and G'(root) = 1 + h r^2 F'/J, the stiffness of the step.
     """
     r = p.wheel_radius
     gain = h / p.spin_inertia
     bound = gain * r * patch.shear_capacity
     free = omega0 + gain * torque
     if bound == 0.0:
-        return free
+        return free, 1.0
     lo = free - bound
     hi = free + bound
-    w = min(max(omega0, lo), hi)
+    w = min(max(omega0 if guess is None else guess, lo), hi)
     soil = p.soil
     v_eps = p.v_eps
     for _ in range(60):
         F, dF = Fx_gross_and_derivative(patch, r * w, v_xw, v_yw, soil, v_eps)
         G = w - free + gain * r * F
+        slope = 1.0 + gain * r * r * dF
         if G > 0.0:
             hi = w
         elif G < 0.0:
             lo = w
         else:
-            return w
-        newton = G / (1.0 + gain * r * r * dF)
+            return w, slope
+        newton = G / slope
         if abs(newton) <= 1e-13 * (1.0 + abs(w)):
-            return w - newton
+            return w - newton, slope
         w -= newton
         if not lo < w < hi:
             w = 0.5 * (lo + hi)
-    return w
+    return w, slope
 
 
 # Alexander's two-stage SDIRK: L-stable, second order, stiffly accurate.
@@ -317,9 +328,12 @@ _GAMMA = 1.0 - math.sqrt(0.5)
 class StepResult(NamedTuple):
     state: WheelState
     substep: float  # internal step to try first in the next call [s]
+    patch: Contact | None = None  # the contact at the end of the step, for :func:`outputs`
 
 
-def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float = 0.0) -> StepResult:
+def advance(
+    p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float = 0.0, patch: Contact | None = None
+) -> StepResult:
     """The state after a communication step ``h`` [s] with the inputs held.
 
     The unsprung mass is integrated exactly (:func:`_vertical_step`). The
@@ -327,10 +341,12 @@ def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep
     solution gives the local error; internal substeps adapt to keep it within
     ``spin_tolerance``, so a steady roll takes one substep per communication
     step and a transient as many as it needs. ``substep`` is the step to try
-    first (the ``substep`` of the previous call's result; 0: try ``h``).
+    first (the ``substep`` of the previous call's result; 0: try ``h``), and
+    ``patch`` the contact of the previous call's result, reused while the load
+    stays the same.
     """
     if h <= 0.0:
-        return StepResult(x, substep)
+        return StepResult(x, substep, patch)
     z_u, vz_u, omega = x
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     r = p.wheel_radius
@@ -349,13 +365,22 @@ def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep
         gdt = _GAMMA * dt
         z_g, _ = _vertical_step(p, z_u, vz_u, u, gdt)
         z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
-        patch_g = contact(wheel_load(p, u.terrain_z, z_g), r, p.wheel_width, p.soil)
-        patch_1 = contact(wheel_load(p, u.terrain_z, z_1), r, p.wheel_width, p.soil)
-        stage1 = _spin_step(p, omega, patch_g, v_xw, v_yw, u.torque, gdt)
+        load_g = wheel_load(p, u.terrain_z, z_g)
+        load_1 = wheel_load(p, u.terrain_z, z_1)
+        # a steady roll keeps the load, and with it the contact patch, unchanged
+        if patch is None or patch.wheel_load != load_g:
+            patch = contact(load_g, r, p.wheel_width, p.soil)
+        patch_g = patch
+        if patch.wheel_load != load_1:
+            patch = contact(load_1, r, p.wheel_width, p.soil)
+        stage1, _ = _spin_step(p, omega, patch_g, v_xw, v_yw, u.torque, gdt)
         k1 = (stage1 - omega) / gdt
         base = omega + (1.0 - _GAMMA) * dt * k1
-        omega_1 = _spin_step(p, base, patch_1, v_xw, v_yw, u.torque, gdt)
-        error = abs(omega_1 - omega - dt * k1)
+        omega_1, stiffness = _spin_step(p, base, patch, v_xw, v_yw, u.torque, gdt, guess=base + gdt * k1)
+        # the embedded first-order solution omega + dt k1 is explicit-like: on a
+        # stiff spin it overestimates the error by about (1 - gamma dt f'),
+        # which the filter of Hairer & Wanner (IV.8) divides out
+        error = abs(omega_1 - omega - dt * k1) / stiffness
         ratio = error / (atol + rtol * max(abs(omega), abs(omega_1)))
         factor = min(4.0, max(0.2, 0.9 / math.sqrt(ratio))) if ratio > 0.0 else 4.0
         if ratio <= 1.0 or dt <= dt_min:
@@ -364,7 +389,7 @@ def advance(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep
             if last:
                 # a step cut short to land on h says little about the next one
                 hint = max(dt * factor, planned) if dt < planned else dt * factor
-                return StepResult(WheelState(z_u, vz_u, omega), min(hint, dt_cap))
+                return StepResult(WheelState(z_u, vz_u, omega), min(hint, dt_cap), patch)
         dt = min(max(dt * factor, dt_min), dt_cap)
 
 
