@@ -381,6 +381,7 @@ def run_cosimulation(
             raise FmuCallError(CHASSIS, f"output {bad!r}", 0, t, "not a finite number")
         chassis.write(forces)
         coupling_values[:] = [*[list(w.in_values[:]) for w in wheels], forces]
+        defect[:] = [a - b for a, b in zip(forces, predicted)] if predicted else []
         if record_now:
             chassis.instance.get_real(extra_vrs, extra_values)
             full = (extra_values[:] if chassis.out_identity else [(v - p.offset) / p.scale for p, v in zip(chassis_extra, extra_values[:])]) + row
@@ -393,36 +394,46 @@ def run_cosimulation(
             if recorder is not None:
                 recorder.write(t, kept)
 
-    coupling_values: list = []
-    previous: list = []
+    coupling_values: list = []  # per wheel its exact inputs at t_k, then the chassis forces F_k
+    previous: list = []  # the same at t_(k-1)
+    defect: list[float] = []  # F_k - F~_k: what holding mid-step hub inputs costs the end-of-step forces
 
     def step_all(t: float) -> None:
         """Step every unit from t to t + h.
 
         With ``hold`` each unit holds the inputs of the exchange at t. With
-        ``linear``, the wheels hold u_k + (u_k - u_(k-1))/2 of their hub inputs,
-        a second-order estimate of the step's mean; under Gauss-Seidel the
-        wheels then step first and the chassis holds the mean of their forces
-        at t and at t + h (the trapezoid over the step, which follows the
-        wheels' fast spin-up within the step), under Jacobi the extrapolated
-        mean of the forces.
+        ``linear``, the wheels hold u_k + (u_k - u_(k-1))/2 of their hub
+        inputs, a second-order estimate of the step's mean. Under Gauss-Seidel
+        the wheels then step first, and the chassis holds the trapezoid mean of
+        their forces at t and at t + h; the end-of-step forces F~_(k+1), read
+        under the mid-step inputs, are corrected by the defect F_k - F~_k of the
+        step before (dropped where the driver inputs changed). This follows the
+        wheels' fast spin-up within a step (the start at zero slip) and stays
+        second order. Under Jacobi the chassis holds the extrapolated mean of
+        the forces.
         """
         if extrapolation == "hold":
             for u in step_units:
                 u.instance.do_step(t, step_size)
             return
+        forces_now = coupling_values[-1]
         if previous:
             for i, w in enumerate(wheels):
                 now, before = coupling_values[i], previous[i]
                 w.in_values[:] = [a + 0.5 * (a - b) for a, b in zip(now[:4], before[:4])] + now[4:]
                 w.instance.set_real(w.in_vrs, w.in_values)
-        forces_now = coupling_values[-1]
         if coupling == "gauss-seidel":
             ahead: list[float] = []
             for w in wheels:
                 w.instance.do_step(t, step_size)
                 ahead += w.read_coupling()[:3]
-            chassis.write([0.5 * (a + b) for a, b in zip(forces_now, ahead)])
+            smooth = bool(previous) and all(c[4:] == p[4:] for c, p in zip(coupling_values[:-1], previous[:-1]))
+            if defect and smooth:
+                held = [0.5 * (a + b + d) for a, b, d in zip(forces_now, ahead, defect)]
+            else:
+                held = [0.5 * (a + b) for a, b in zip(forces_now, ahead)]
+            predicted[:] = ahead
+            chassis.write(held)
             chassis.instance.do_step(t, step_size)
         else:
             if previous:
@@ -430,6 +441,8 @@ def run_cosimulation(
             for u in step_units:
                 u.instance.do_step(t, step_size)
         previous[:] = [list(v) for v in coupling_values]
+
+    predicted: list[float] = []  # F~_(k+1) of the last Gauss-Seidel step
 
     def apply_events(t: float) -> None:
         while pending and pending[0].time <= t + 1e-9 * step_size:
