@@ -13,7 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
-from pythonfmu.variables import Integer, Real
+from pythonfmu.variables import Integer, Real, String
 
 from .ports import Port, variability
 
@@ -31,7 +31,7 @@ class PortSlave(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         for port in self.ports:
-            kind = Integer if port.type == "Integer" else Real
+            kind = {"Integer": Integer, "String": String}.get(port.type, Real)
             self.register_variable(
                 kind(
                     port.name,
@@ -55,6 +55,15 @@ class PortSlave(Fmi2Slave):
 
     # pythonfmu's own get_real/set_real look every variable up and check its
     # type on each call; the port table fixes both, so index straight in.
+    def get_string(self, vrs: list[int]) -> list[str]:
+        getters = self._getters
+        return [getters[vr]() for vr in vrs]
+
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        setters = self._setters
+        for vr, value in zip(vrs, values):
+            setters[vr](value)
+
     def get_real(self, vrs: list[int]) -> list[float]:
         getters = self._getters
         return [getters[vr]() for vr in vrs]

@@ -33,7 +33,7 @@ from pythonfmu.builder import FmuBuilder
 
 from fmu_common.ports import BASE_UNITS, Port, variability
 
-PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu")
+PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu")
 _ROOT = Path(__file__).resolve().parent.parent
 _GUID_NAMESPACE = uuid.UUID("5b0c8f5e-8a2a-4f57-9a55-2f0f3c1d7e11")
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
@@ -51,6 +51,7 @@ class UnitKind:
 KINDS = (
     UnitKind("Chassis", "chassis_fmu", "fmu", "rover_chassis"),
     UnitKind("WheelSuspension", "wheel_fmu", "fmu", "rover_wheel"),
+    UnitKind("DriverSchedule", "driver_fmu", "fmu", "rover_driver"),
 )
 
 
@@ -169,7 +170,9 @@ def complete_model_description(xml: bytes, ports: list[Port], kind: UnitKind, di
             typed.attrib.pop("start", None)
         else:
             sv.attrib.pop("initial", None)
-            if port.start is not None:
+            if port.type == "String":
+                typed.set("start", str(port.start or ""))
+            elif port.start is not None:
                 typed.set("start", str(int(port.start)) if port.type == "Integer" else repr(float(port.start)))
         if port.type == "Real" and port.unit != "1":
             typed.set("unit", port.unit)

@@ -48,6 +48,53 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_ssp(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+    from .ssp import export_ssp
+
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
+    try:
+        path = export_ssp(scenario, Path(args.out))
+    except (ConfigurationError, FmuError) as exc:
+        problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
+        raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
+    print(path)
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from .compliance import PASS, SKIP, as_json, check_fmu, format_checks
+    from .runner import ensure_fmus
+    from .system import default_fmu_dir
+
+    paths = [Path(p) for p in args.fmus]
+    if not paths:
+        folder = default_fmu_dir()
+        ensure_fmus(folder, log=lambda *_: None)
+        paths = sorted(folder.glob("*.fmu"))
+    results = {p: check_fmu(p) for p in paths}
+    print(as_json(results) if args.json else "\n".join(format_checks(p, c) for p, c in results.items()))
+    return 0 if all(c.status in (PASS, SKIP) for checks in results.values() for c in checks) else 1
+
+
+def _host_env(args: argparse.Namespace) -> int:
+    from .host import shell_exports
+
+    print(shell_exports())
+    return 0
+
+
+def _host_run(args: argparse.Namespace) -> int:
+    import subprocess
+
+    from .host import host_environment
+
+    command = args.command_line[1:] if args.command_line[:1] == ["--"] else args.command_line
+    if not command:
+        raise ValueError("host-run needs a command: rover-cosim host-run -- CMD [ARGS]")
+    return subprocess.run(command, env=host_environment()).returncode
+
+
 def _demo(args: argparse.Namespace) -> int:
     from .compare import compare_runs
     from .runner import ensure_fmus, print_summary, run_scenario
@@ -97,6 +144,24 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--out", default="runs/comparison", help="folder for the overlay figures (default: runs/comparison)")
     compare.set_defaults(handler=_compare)
 
+    ssp = sub.add_parser("export-ssp", help="write the configured system, its parameters and inputs as an SSP 1.0 archive")
+    ssp.add_argument("scenario", help="scenario TOML file")
+    ssp.add_argument("--out", default="rover.ssp", help="archive to write (default: rover.ssp)")
+    ssp.add_argument("--wheels", type=int, help="wheel count, overriding the file's")
+    ssp.add_argument("--step", type=float, help="communication step [s], overriding the file's")
+    ssp.set_defaults(handler=_export_ssp)
+
+    check = sub.add_parser("check", help="compliance checks of FMUs (default: the FMUs in fmus/)")
+    check.add_argument("fmus", nargs="*", help="FMU files")
+    check.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    check.set_defaults(handler=_check)
+
+    host_env = sub.add_parser("host-env", help="print the environment a non-Python FMI host needs for these FMUs")
+    host_env.set_defaults(handler=_host_env)
+    host_run = sub.add_parser("host-run", help="run a command (a C FMI host) with libpython preloaded: host-run -- CMD [ARGS]")
+    host_run.add_argument("command_line", nargs=argparse.REMAINDER)
+    host_run.set_defaults(handler=_host_run)
+
     demo = sub.add_parser("demo", help="build the FMUs and run every thesis maneuver, with the 6/8-wheel comparison")
     demo.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
     demo.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -108,7 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (ScenarioError, ConfigurationError, FmuError, ValueError) as exc:
+    except (ScenarioError, ConfigurationError, FmuError, ValueError, RuntimeError) as exc:
         if args.debug:
             traceback.print_exc()
         message = str(exc) if not isinstance(exc, ConfigurationError) else "; ".join(exc.problems)

@@ -1,57 +1,15 @@
-"""Driver inputs: per-wheel torque [N m] and steering [rad] as functions of time."""
+"""Driver inputs: per-wheel torque [N m] and steering [rad] as functions of time.
+
+The piecewise :class:`Schedule` lives with the driver-schedule unit, which
+evaluates the same schedules inside an FMU (for tools that replay the inputs).
+"""
 
 from __future__ import annotations
 
-import bisect
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-
-@dataclass(frozen=True)
-class Schedule:
-    """A piecewise signal through the points (times[i], values[i]).
-
-    ``hold``: values[i] from times[i] until times[i+1] (piecewise constant,
-    switching at the stated instants). ``linear``: straight lines between the
-    points. Before the first point and after the last one the signal is flat.
-    """
-
-    times: tuple[float, ...] = (0.0,)
-    values: tuple[float, ...] = (0.0,)
-    interpolation: str = "hold"
-
-    def __post_init__(self) -> None:
-        if len(self.times) != len(self.values) or not self.times:
-            raise ValueError("a schedule needs as many times as values, at least one")
-        if any(b < a for a, b in zip(self.times, self.times[1:])):
-            raise ValueError(f"schedule times must not decrease: {self.times}")
-        if self.interpolation not in ("hold", "linear"):
-            raise ValueError(f"interpolation must be 'hold' or 'linear', got {self.interpolation!r}")
-        if not all(math.isfinite(v) for v in (*self.times, *self.values)):
-            raise ValueError("schedule times and values must be finite")
-
-    @classmethod
-    def constant(cls, value: float) -> Schedule:
-        return cls((0.0,), (float(value),))
-
-    def __call__(self, t: float) -> float:
-        i = bisect.bisect_right(self.times, t) - 1
-        if i < 0:
-            return self.values[0]
-        if self.interpolation == "hold" or i == len(self.times) - 1:
-            return self.values[i]
-        t0, t1 = self.times[i], self.times[i + 1]
-        v0, v1 = self.values[i], self.values[i + 1]
-        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
-
-    def scaled(self, factor: float) -> Schedule:
-        return Schedule(self.times, tuple(v * factor for v in self.values), self.interpolation)
-
-    @property
-    def breakpoints(self) -> tuple[float, ...]:
-        """Instants where the signal or its slope may jump."""
-        return self.times
+from driver_fmu.schedule import Schedule
 
 
 @dataclass(frozen=True)

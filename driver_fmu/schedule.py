@@ -1,0 +1,82 @@
+"""Driver input schedules: piecewise signals of time, and their JSON form.
+
+Standard library only: the driver-schedule FMU evaluates the same schedules
+the orchestrator hands to the wheel units.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A piecewise signal through the points (times[i], values[i]).
+
+    ``hold``: values[i] from times[i] until times[i+1] (piecewise constant,
+    switching at the stated instants). ``linear``: straight lines between the
+    points. Before the first point and after the last one the signal is flat.
+    """
+
+    times: tuple[float, ...] = (0.0,)
+    values: tuple[float, ...] = (0.0,)
+    interpolation: str = "hold"
+
+    def __post_init__(self) -> None:
+        if len(self.times) != len(self.values) or not self.times:
+            raise ValueError("a schedule needs as many times as values, at least one")
+        if any(b < a for a, b in zip(self.times, self.times[1:])):
+            raise ValueError(f"schedule times must not decrease: {self.times}")
+        if self.interpolation not in ("hold", "linear"):
+            raise ValueError(f"interpolation must be 'hold' or 'linear', got {self.interpolation!r}")
+        if not all(math.isfinite(v) for v in (*self.times, *self.values)):
+            raise ValueError("schedule times and values must be finite")
+
+    @classmethod
+    def constant(cls, value: float) -> Schedule:
+        return cls((0.0,), (float(value),))
+
+    def __call__(self, t: float) -> float:
+        i = bisect.bisect_right(self.times, t) - 1
+        if i < 0:
+            return self.values[0]
+        if self.interpolation == "hold" or i == len(self.times) - 1:
+            return self.values[i]
+        t0, t1 = self.times[i], self.times[i + 1]
+        v0, v1 = self.values[i], self.values[i + 1]
+        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+    def scaled(self, factor: float) -> Schedule:
+        return Schedule(self.times, tuple(v * factor for v in self.values), self.interpolation)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Instants where the signal or its slope may jump."""
+        return self.times
+
+    def as_dict(self) -> dict:
+        return {"times": list(self.times), "values": list(self.values), "interpolation": self.interpolation}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Schedule:
+        return cls(tuple(float(t) for t in data["times"]), tuple(float(v) for v in data["values"]), data.get("interpolation", "hold"))
+
+
+def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule]) -> str:
+    """The per-wheel torque [N m] and steering [rad] schedules as one JSON text."""
+    if len(torque) != len(steer):
+        raise ValueError("torque and steer need one schedule per wheel each")
+    return json.dumps({"wheels": [{"torque": t.as_dict(), "steer": s.as_dict()} for t, s in zip(torque, steer)]}, separators=(",", ":"))
+
+
+def decode_schedules(text: str) -> tuple[list[Schedule], list[Schedule]]:
+    """Inverse of :func:`encode_schedules`; an empty text means no wheel is driven or steered."""
+    if not text.strip():
+        return [], []
+    data = json.loads(text)
+    wheels = data["wheels"]
+    return [Schedule.from_dict(w["torque"]) for w in wheels], [Schedule.from_dict(w["steer"]) for w in wheels]

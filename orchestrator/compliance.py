@@ -1,0 +1,265 @@
+"""``rover-cosim check``: compliance checks of FMUs, one table of named checks per FMU.
+
+Static checks run in this process: the archive loads, fmpy's model
+description validation, and the port contract of SPEC §5 for an FMU that
+offers rover-unit ports. The dynamic checks (a smoke co-simulation, the FMU
+state round trip and serialization, reset, two instances side by side, a
+zero-length and a large step) run in a child process, so an FMU that crashes
+fails its checks instead of taking the checker down. When the FMI Compliance
+Checker (``fmuCheck.linux64`` or ``fmuCheck``) is on PATH its verdict is added.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .fmi import FmuError, FmuFile, real_array, vr_array
+from .host import host_environment
+
+PASS, FAIL, SKIP = "pass", "fail", "skip"
+DYNAMIC_CHECKS = ("smoke co-simulation", "state round trip", "state serialization", "reset", "two instances", "zero-length step", "large step")
+
+
+@dataclass
+class Check:
+    name: str
+    status: str
+    reason: str = ""
+
+
+def unit_kind(fmu: FmuFile) -> str | None:
+    """'chassis', 'wheel' or 'driver' for an FMU that offers that unit's contract ports."""
+    names = fmu.variables
+    if "wheel1.hub_z" in names or "wheel1.Fx" in names:
+        return "chassis"
+    if "hub_vx" in names or ("Fx" in names and "torque" in names):
+        return "wheel"
+    if "schedule" in names and "wheel1.torque" in names:
+        return "driver"
+    return None
+
+
+def contract_checks(fmu: FmuFile) -> Check:
+    from chassis_fmu.ports import HUB_OUTPUTS
+
+    from .master import _resolve
+    from .system import REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, PortMapping, contract_ports
+
+    kind = unit_kind(fmu)
+    if kind is None:
+        return Check("port contract", SKIP, "offers no rover-unit ports")
+    if kind == "driver":
+        return Check("port contract", SKIP, "driver schedule: no contract of its own")
+    problems: list[str] = []
+    name = "chassis" if kind == "chassis" else "wheel1"
+    contract = contract_ports(name)
+    if kind == "chassis":
+        n = 4
+        while f"wheel{n + 2}.hub_z" in fmu.variables:
+            n += 2
+        wanted = [(f"wheel{i}.{f}", "input") for i in range(1, n + 1) for f in ("Fx", "Fy", "Fz")]
+        wanted += [(f"wheel{i}.{h}", "output") for i in range(1, n + 1) for h in HUB_OUTPUTS]
+        wanted += [(p.name, "output") for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
+    else:
+        wanted = [(p, "input") for p in REQUIRED_WHEEL_INPUTS] + [(p, "output") for p in REQUIRED_WHEEL_OUTPUTS]
+        wanted += [(p.name, p.causality) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
+        wanted += [("terrain_z", "input")]
+    for port, causality in wanted:
+        _resolve(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
+    if problems:
+        return Check("port contract", FAIL, f"{len(problems)} problem(s): " + "; ".join(p.split(": ", 1)[-1] for p in problems[:5]))
+    return Check("port contract", PASS, f"every {kind} port of SPEC §5, with causality and unit")
+
+
+def _child(path: str) -> list[Check]:
+    """The dynamic checks, run in a separate process by :func:`check_fmu`."""
+    fmu = FmuFile(path)
+    results: list[Check] = []
+    outputs = [v for v in fmu.variables.values() if v.causality == "output" and v.is_real]
+    out_vrs = vr_array([v.value_reference for v in outputs])
+    cosim = fmu.model_description.coSimulation
+    fmi2 = fmu.fmi_version == "2.0"
+
+    def started(name: str):
+        inst = fmu.instantiate(name)
+        inst.setup(0.0, 10.0)
+        inst.enter_initialization()
+        inst.exit_initialization()
+        return inst
+
+    def run(inst, steps: int, h: float = 1e-3, t0: float = 0.0) -> list[list[float]]:
+        rows = []
+        values = real_array([0.0] * len(outputs))
+        for k in range(steps):
+            inst.do_step(t0 + k * h, h)
+            inst.get_real(out_vrs, values)
+            rows.append(values[:])
+        return rows
+
+    def attempt(name: str, body) -> None:
+        try:
+            status, reason = body()
+        except Exception as exc:  # any failure of the FMU is this check's failure
+            status, reason = FAIL, f"{type(exc).__name__}: {exc}"
+        results.append(Check(name, status, reason))
+
+    def smoke():
+        inst = started("smoke")
+        rows = run(inst, 100)
+        inst.terminate_and_free()
+        bad = [v.name for v, x in zip(outputs, rows[-1]) if not math.isfinite(x)]
+        return (FAIL, f"not finite after 0.1 s: {', '.join(bad[:5])}") if bad else (PASS, f"100 steps of 1 ms, {len(outputs)} outputs finite")
+
+    def state_round_trip():
+        if not (fmi2 and cosim.canGetAndSetFMUstate):
+            return SKIP, "canGetAndSetFMUstate is false" if fmi2 else "FMI 3.0: not checked"
+        inst = started("state")
+        run(inst, 20)
+        slave = inst._slave
+        state = slave.getFMUstate()
+        first = run(inst, 30, t0=0.02)
+        slave.setFMUstate(state)
+        again = run(inst, 30, t0=0.02)
+        slave.freeFMUstate(state)
+        inst.terminate_and_free()
+        return (PASS, "restore then 30 steps: bit-identical outputs") if first == again else (FAIL, "outputs after restoring the state differ")
+
+    def serialization():
+        if not (fmi2 and cosim.canSerializeFMUstate):
+            return SKIP, "canSerializeFMUstate is false" if fmi2 else "FMI 3.0: not checked"
+        inst = started("serialize")
+        run(inst, 20)
+        slave = inst._slave
+        state = slave.getFMUstate()
+        blob = slave.serializeFMUstate(state)
+        first = run(inst, 30, t0=0.02)
+        restored = slave.deSerializeFMUstate(blob)
+        slave.setFMUstate(restored)
+        again = run(inst, 30, t0=0.02)
+        slave.freeFMUstate(state)
+        slave.freeFMUstate(restored)
+        inst.terminate_and_free()
+        return (PASS, f"{len(blob)} bytes; bit-identical after deserializing") if first == again else (FAIL, "outputs after deserializing differ")
+
+    def reset():
+        inst = started("reset")
+        first = run(inst, 30)
+        status = inst._slave.reset() if fmi2 else inst._slave.reset()
+        inst.setup(0.0, 10.0)
+        inst.enter_initialization()
+        inst.exit_initialization()
+        again = run(inst, 30)
+        inst.terminate_and_free()
+        if status not in (None, 0):
+            return FAIL, f"fmi2Reset returned {status}"
+        return (PASS, "same outputs after reset") if first == again else (FAIL, "outputs after reset differ from a fresh start")
+
+    def two_instances():
+        alone = started("alone")
+        expected = run(alone, 30)
+        alone.terminate_and_free()
+        a, b = started("a"), started("b")
+        rows_a, rows_b = [], []
+        values = real_array([0.0] * len(outputs))
+        for k in range(30):
+            for inst, rows in ((a, rows_a), (b, rows_b)):
+                inst.do_step(k * 1e-3, 1e-3)
+                inst.get_real(out_vrs, values)
+                rows.append(values[:])
+        a.terminate_and_free()
+        b.terminate_and_free()
+        ok = rows_a == expected and rows_b == expected
+        return (PASS, "interleaved instances match a lone one") if ok else (FAIL, "interleaved instances differ from a lone one")
+
+    def zero_step():
+        inst = started("zero")
+        run(inst, 5)
+        values = real_array([0.0] * len(outputs))
+        inst.get_real(out_vrs, values)
+        before = values[:]
+        inst.do_step(0.005, 0.0)
+        inst.get_real(out_vrs, values)
+        inst.terminate_and_free()
+        return (PASS, "accepted; outputs unchanged") if values[:] == before else (FAIL, "a zero-length step changed the outputs")
+
+    def large_step():
+        inst = started("large")
+        rows = run(inst, 2, h=1.0)
+        inst.terminate_and_free()
+        bad = [v.name for v, x in zip(outputs, rows[-1]) if not math.isfinite(x)]
+        return (FAIL, f"not finite after two 1 s steps: {', '.join(bad[:5])}") if bad else (PASS, "two 1 s steps, outputs finite")
+
+    for name, body in zip(DYNAMIC_CHECKS, (smoke, state_round_trip, serialization, reset, two_instances, zero_step, large_step)):
+        attempt(name, body)
+    fmu.close()
+    return results
+
+
+def _fmucheck(path: Path) -> Check | None:
+    exe = shutil.which("fmuCheck.linux64") or shutil.which("fmuCheck")
+    if exe is None:
+        return None
+    done = subprocess.run([exe, "-h", "0.001", "-s", "1", str(path)], capture_output=True, text=True, timeout=300, env=host_environment())
+    text = done.stdout + done.stderr
+    counts = {k.lower(): int(v) for v, k in re.findall(r"(\d+)\s+(Warning|Error)\(s\)", text)}
+    warnings, errors = counts.get("warning", -1), counts.get("error", -1)
+    if done.returncode == 0 and errors == 0 and warnings == 0:
+        return Check("FMI Compliance Checker", PASS, f"{Path(exe).name}: 0 warnings, 0 errors")
+    return Check("FMI Compliance Checker", FAIL, f"{Path(exe).name}: exit {done.returncode}, {warnings} warning(s), {errors} error(s)")
+
+
+def check_fmu(path: str | Path, *, timeout: float = 300.0) -> list[Check]:
+    """Every check of one FMU; never raises for a broken FMU."""
+    path = Path(path)
+    checks: list[Check] = []
+    try:
+        fmu = FmuFile(path)
+    except FmuError as exc:
+        reason = str(exc).split(": ", 1)[-1]
+        skipped = ("model description", "port contract", *DYNAMIC_CHECKS)
+        return [Check("loads", FAIL, reason)] + [Check(n, SKIP, "the FMU does not load") for n in skipped]
+    checks.append(Check("loads", PASS, f"FMI {fmu.fmi_version} co-simulation, {len(fmu.variables)} variables"))
+    try:
+        from fmpy.validation import validate_fmu
+
+        problems = validate_fmu(str(path))
+        checks.append(Check("model description", FAIL if problems else PASS, "; ".join(problems[:5]) if problems else "fmpy validation: no problem"))
+        checks.append(contract_checks(fmu))
+    finally:
+        fmu.close()
+    done = subprocess.run([sys.executable, "-m", "orchestrator.compliance", "--child", str(path)], capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, "PYTHONFAULTHANDLER": "1"})
+    try:
+        checks += [Check(**c) for c in json.loads(done.stdout.strip().splitlines()[-1])]
+    except (ValueError, IndexError, TypeError):
+        how = f"signal {-done.returncode}" if done.returncode < 0 else f"exit code {done.returncode}"
+        tail = (done.stderr.strip().splitlines() or [""])[-1][:200]
+        checks += [Check(n, FAIL, f"the FMU crashed the checking process ({how}) {tail}".strip()) for n in DYNAMIC_CHECKS]
+    extra = _fmucheck(path)
+    if extra is not None:
+        checks.append(extra)
+    return checks
+
+
+def format_checks(path: Path, checks: list[Check]) -> str:
+    width = max(len(c.name) for c in checks)
+    lines = [f"{path}"]
+    lines += [f"  {c.name:<{width}}  {c.status.upper():<4}  {c.reason}" for c in checks]
+    return "\n".join(lines)
+
+
+def as_json(results: dict[str, list[Check]]) -> str:
+    return json.dumps({str(p): [asdict(c) for c in checks] for p, checks in results.items()}, indent=2)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--child":
+        print(json.dumps([asdict(c) for c in _child(sys.argv[2])]))

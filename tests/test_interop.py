@@ -1,0 +1,140 @@
+"""Compliance checks, SSP export run by libcosim, and a non-Python host."""
+
+import json
+import os
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from orchestrator.cli import main
+from orchestrator.compliance import DYNAMIC_CHECKS, check_fmu
+from orchestrator.host import libpython
+from orchestrator.ssp import SSD, export_ssp
+
+from .runs import SCENARIO_DIR, cosim
+from .third_party.c_wheel import build_c_wheel
+
+FMUS = ("Chassis", "WheelSuspension", "DriverSchedule")
+
+
+def test_check_passes_on_the_built_fmus(fmu_dir, capsys):
+    assert main(["check", *(str(fmu_dir / f"{n}.fmu") for n in FMUS), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for name in FMUS:
+        checks = {c["name"]: c for c in report[str(fmu_dir / f"{name}.fmu")]}
+        assert checks["model description"]["status"] == "pass"
+        for check in DYNAMIC_CHECKS:
+            assert checks[check]["status"] == "pass", (name, checks[check])
+        assert checks["port contract"]["status"] == ("skip" if name == "DriverSchedule" else "pass")
+
+
+def test_check_fails_cleanly_on_corrupted_and_foreign_fmus(tmp_path, fmu_dir):
+    truncated = tmp_path / "truncated.fmu"
+    truncated.write_bytes((fmu_dir / "WheelSuspension.fmu").read_bytes()[:5000])
+    checks = check_fmu(truncated)
+    assert checks[0].name == "loads" and checks[0].status == "fail" and "not an FMU" in checks[0].reason
+    foreign = build_c_wheel(tmp_path)  # other names, no FMU state: valid but not a rover unit by the contract's names
+    checks = {c.name: c for c in check_fmu(foreign)}
+    assert checks["loads"].status == "pass" and checks["port contract"].status == "skip"
+    assert checks["state round trip"].status == "skip" and checks["smoke co-simulation"].status == "pass"
+    crashing = build_c_wheel(tmp_path / "crash", model_identifier="Crash", defines={"FAULT_ON_STEP": "0.0", "FAULT_CRASH": "1"})
+    checks = {c.name: c for c in check_fmu(crashing)}
+    assert checks["smoke co-simulation"].status == "fail" and "crashed the checking process (signal 6)" in checks["smoke co-simulation"].reason
+    erroring = build_c_wheel(tmp_path / "err", model_identifier="Err", defines={"FAULT_ON_STEP": "0.05", "FAULT_STATUS": "fmi2Error"})
+    checks = {c.name: c for c in check_fmu(erroring)}
+    assert checks["smoke co-simulation"].status == "fail" and "fmi2DoStep returned Error" in checks["smoke co-simulation"].reason
+    assert main(["check", str(erroring)]) == 1
+
+
+def _libcosim_run(ssp: Path, step: float, stop: float, names: list[str]) -> dict[str, np.ndarray]:
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_ssp_file(ssp_path=str(ssp), step_size=int(round(step * 1e9)))
+    chassis = execution.slave_index_from_instance_name("chassis")
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(chassis)}
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    for name in names:
+        observer.start_time_series(chassis, refs[name], CosimVariableType.REAL)
+    assert execution.simulate_until(target_time=int(round(stop * 1e9)))
+    out = {}
+    for name in names:
+        times_ns, _steps, values = observer.time_series_real_samples(chassis, refs[name], from_step=0, sample_count=int(stop / step) + 10)
+        out["time"] = np.array(times_ns, dtype=float) * 1e-9
+        out[name] = np.array(values)
+    return out
+
+
+def test_exported_ssp_runs_in_libcosim_and_reproduces_the_maneuver(fmu_dir, tmp_path):
+    pytest.importorskip("libcosimpy")
+    from orchestrator.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIO_DIR / "front_steer.toml")
+    ssp = export_ssp(scenario, tmp_path / "rover.ssp", fmu_dir=fmu_dir)
+    ours = cosim("front_steer", 6, fmu_dir)
+    theirs = _libcosim_run(ssp, scenario.step_size, scenario.duration, ["X", "Y", "yaw", "vx"])
+    for name in ("X", "Y", "yaw"):
+        ref = ours[f"chassis.{name}"]
+        other = np.interp(ours.time, theirs["time"], theirs[name])
+        assert np.abs(other - ref).max() < 0.01 * np.ptp(ref), name
+    assert theirs["Y"][-1] > 15.0  # the left-then-right turn happened in libcosim too
+
+
+def test_ssp_archive_structure(fmu_dir, tmp_path):
+    from orchestrator.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIO_DIR / "double_steer.toml", n_wheels=8)
+    a = export_ssp(scenario, tmp_path / "a.ssp", fmu_dir=fmu_dir)
+    b = export_ssp(scenario, tmp_path / "b.ssp", fmu_dir=fmu_dir)
+    assert a.read_bytes() == b.read_bytes()  # reproducible
+    with zipfile.ZipFile(a) as z:
+        names = set(z.namelist())
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+        chassis_ssv = ET.fromstring(z.read("resources/chassis.ssv"))
+        driver_ssv = ET.fromstring(z.read("resources/driver.ssv"))
+    assert {"resources/Chassis.fmu", "resources/WheelSuspension.fmu", "resources/DriverSchedule.fmu"} <= names
+    components = root.findall(f"{{{SSD}}}System/{{{SSD}}}Elements/{{{SSD}}}Component")
+    assert [c.get("name") for c in components] == ["chassis", *(f"wheel{i}" for i in range(1, 9)), "driver"]
+    connections = root.findall(f"{{{SSD}}}System/{{{SSD}}}Connections/{{{SSD}}}Connection")
+    assert len(connections) == 8 * (4 + 3 + 2)
+    experiment = root.find(f"{{{SSD}}}DefaultExperiment")
+    assert experiment.get("stopTime") == "30.0"
+    params = {p.get("name"): p[0].get("value") for p in chassis_ssv.iter() if p.tag.endswith("}Parameter")}
+    assert params["n_wheels"] == "8" and float(params["vx0"]) == pytest.approx(10 / 3.6)
+    schedule = json.loads(next(p[0].get("value") for p in driver_ssv.iter() if p.tag.endswith("}Parameter")))
+    steer = [w["steer"]["values"] for w in schedule["wheels"]]
+    assert steer[0] == steer[1] and steer[-1] == [-v for v in steer[0]] and max(steer[0]) == pytest.approx(np.radians(5))
+    connectors = {c.get("name"): c for c in components[1].iter() if c.tag.endswith("}Connector")}
+    assert connectors["hub_vx"].get("kind") == "input" and connectors["hub_vx"][0].get("unit") == "m/s"
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None or libpython() is None, reason="needs gcc and a shared libpython")
+def test_a_c_host_runs_the_wheel_fmu_through_host_run(fmu_dir, tmp_path):
+    import fmpy
+
+    host = tmp_path / "c_host"
+    headers = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "third_party" / "c_host.c"), "-ldl"], check=True)
+    unzip = tmp_path / "wheel"
+    with zipfile.ZipFile(fmu_dir / "WheelSuspension.fmu") as z:
+        z.extractall(unzip)
+    md = read_model_description(str(fmu_dir / "WheelSuspension.fmu"))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    args = [str(host), str(unzip), "WheelSuspension", md.guid, "100", "0.01", f"{vr['omega0']}=2.0", f"{vr['hub_vx']}=1.0", f"{vr['torque']}=200",
+            "--", str(vr["Fx_gross"])]
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    bare = subprocess.run(args, capture_output=True, text=True, env=env, timeout=60)
+    assert bare.returncode != 0 and "_Py_NoneStruct" in bare.stderr  # what a C tool sees without the recipe
+    done = subprocess.run(["rover-cosim", "host-run", "--", *args], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert float(done.stdout.strip()) == pytest.approx(200.0 / 0.5, rel=1e-9)  # steady slip: T = r F_x,gross
