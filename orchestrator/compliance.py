@@ -5,8 +5,9 @@ description validation, and the port contract of SPEC §5 for an FMU that
 offers rover-unit ports. The dynamic checks (a smoke co-simulation, the FMU
 state round trip and serialization, reset, two instances side by side, a
 zero-length and a large step) run in a child process, so an FMU that crashes
-fails its checks instead of taking the checker down. When the FMI Compliance
-Checker (``fmuCheck.linux64`` or ``fmuCheck``) is on PATH its verdict is added.
+fails its checks instead of taking the checker down. When FMU Manipulation
+Toolbox's ``fmutool`` (XSD schema and semantic checks) or the FMI Compliance
+Checker (``fmuCheck.linux64`` or ``fmuCheck``) is on PATH, its verdict is added.
 """
 
 from __future__ import annotations
@@ -216,6 +217,20 @@ def _fmucheck(path: Path) -> Check | None:
     return Check("FMI Compliance Checker", FAIL, f"{Path(exe).name}: exit {done.returncode}, {warnings} warning(s), {errors} error(s)")
 
 
+def _xsd_check(path: Path) -> Check | None:
+    """FMU Manipulation Toolbox's schema and semantic checks, when ``fmutool`` is installed."""
+    exe = shutil.which("fmutool")
+    if exe is None:
+        return None
+    done = subprocess.run([exe, "-input", str(path), "-check"], capture_output=True, text=True, timeout=300)
+    text = done.stdout + done.stderr
+    compliant = "seems to be compliant" in text and "No semantic error" in text
+    if done.returncode == 0 and compliant:
+        return Check("XSD schema and semantics", PASS, "fmutool (FMU Manipulation Toolbox): compliant, no semantic error")
+    problems = [line.split("|", 1)[-1].strip() for line in text.splitlines() if "ERROR" in line or "WARNING" in line]
+    return Check("XSD schema and semantics", FAIL, "fmutool: " + ("; ".join(problems[:3]) or f"exit code {done.returncode}"))
+
+
 def check_fmu(path: str | Path, *, timeout: float = 300.0) -> list[Check]:
     """Every check of one FMU; never raises for a broken FMU."""
     path = Path(path)
@@ -243,9 +258,7 @@ def check_fmu(path: str | Path, *, timeout: float = 300.0) -> list[Check]:
         how = f"signal {-done.returncode}" if done.returncode < 0 else f"exit code {done.returncode}"
         tail = (done.stderr.strip().splitlines() or [""])[-1][:200]
         checks += [Check(n, FAIL, f"the FMU crashed the checking process ({how}) {tail}".strip()) for n in DYNAMIC_CHECKS]
-    extra = _fmucheck(path)
-    if extra is not None:
-        checks.append(extra)
+    checks += [c for c in (_xsd_check(path), _fmucheck(path)) if c is not None]
     return checks
 
 

@@ -32,6 +32,8 @@ def test_check_passes_on_the_built_fmus(fmu_dir, capsys):
         for check in DYNAMIC_CHECKS:
             assert checks[check]["status"] == "pass", (name, checks[check])
         assert checks["port contract"]["status"] == ("skip" if name == "DriverSchedule" else "pass")
+        if shutil.which("fmutool"):
+            assert checks["XSD schema and semantics"]["status"] == "pass"
 
 
 def test_check_fails_cleanly_on_corrupted_and_foreign_fmus(tmp_path, fmu_dir):
