@@ -102,14 +102,14 @@ class Chassis(PortSlave):
         f = self._forces
         return wheel_loads(self._positions, f[0: 3 * n: 3], f[1: 3 * n: 3], f[2: 3 * n: 3])
 
-    def exit_initialization_mode(self) -> None:
+    def initialized(self) -> None:
         n = self._values["n_wheels"]
         if not (4 <= n <= MAX_WHEELS and n % 2 == 0):
             raise ValueError(f"n_wheels must be even and within 4..{MAX_WHEELS}, got {n}")
         self._state = self._current_state()
         self._hubs = None
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
+    def step(self, current_time: float, step_size: float) -> bool:
         self._state = advance(self.params, self._current_state(), self._loads(), step_size)
         self._hubs = None
         return True

@@ -56,7 +56,7 @@ class DriverSchedule(PortSlave):
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._time = start_time
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
+    def step(self, current_time: float, step_size: float) -> bool:
         self._time = current_time + step_size
         return True
 

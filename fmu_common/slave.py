@@ -9,10 +9,12 @@ output dependencies into the model description from the same table.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Integer, Real, String
 
 from .ports import Port, variability
@@ -30,6 +32,7 @@ class PortSlave(Fmi2Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        self._failed = False
         for port in self.ports:
             kind = {"Integer": Integer, "String": String}.get(port.type, Real)
             self.register_variable(
@@ -55,6 +58,11 @@ class PortSlave(Fmi2Slave):
 
     # pythonfmu's own get_real/set_real look every variable up and check its
     # type on each call; the port table fixes both, so index straight in.
+    #
+    # No exception may leave these methods: pythonfmu 0.7.0's C++ error path
+    # corrupts reference counts (the process crashes later, in the garbage
+    # collector). A failure is logged with status Error instead; getters then
+    # return NaN and do_step returns False, which the master reports.
     def get_string(self, vrs: list[int]) -> list[str]:
         getters = self._getters
         return [getters[vr]() for vr in vrs]
@@ -66,12 +74,44 @@ class PortSlave(Fmi2Slave):
 
     def get_real(self, vrs: list[int]) -> list[float]:
         getters = self._getters
-        return [getters[vr]() for vr in vrs]
+        try:
+            return [getters[vr]() for vr in vrs]
+        except Exception as exc:
+            self._fail("get_real", exc)
+            return [math.nan] * len(vrs)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         setters = self._setters
-        for vr, value in zip(vrs, values):
-            setters[vr](value)
+        try:
+            for vr, value in zip(vrs, values):
+                setters[vr](value)
+        except Exception as exc:
+            self._fail("set_real", exc)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._failed:
+            return False
+        try:
+            return self.step(current_time, step_size)
+        except Exception as exc:
+            self._fail("do_step", exc)
+            return False
+
+    def exit_initialization_mode(self) -> None:
+        try:
+            self.initialized()
+        except Exception as exc:
+            self._fail("exit_initialization_mode", exc)
+
+    def _fail(self, where: str, exc: Exception) -> None:
+        self._failed = True
+        self.log(f"{self.instance_name}: {where} failed: {type(exc).__name__}: {exc}", Fmi2Status.error)
+
+    def step(self, current_time: float, step_size: float) -> bool:
+        raise NotImplementedError
+
+    def initialized(self) -> None:
+        """Called when initialization ends."""
 
     def getter(self, port: Port) -> Callable[[], float]:
         raise NotImplementedError

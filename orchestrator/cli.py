@@ -38,7 +38,9 @@ def _run(args: argparse.Namespace) -> int:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
     print_summary(outcome)
-    return 0 if outcome.status == "ok" else 1
+    if outcome.status == "ok":
+        return 0
+    return 130 if outcome.reason == "interrupted" else 1
 
 
 def _compare(args: argparse.Namespace) -> int:

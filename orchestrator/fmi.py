@@ -10,6 +10,7 @@ status worse than a warning into :class:`FmuCallError`.
 
 from __future__ import annotations
 
+import collections
 import ctypes
 import platform
 import shutil
@@ -21,8 +22,14 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 from xml.etree import ElementTree
 
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import calloc, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.fmi3 import FMU3Slave
 
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
@@ -181,6 +188,36 @@ def vr_array(refs: list[int]) -> ctypes.Array:
     return (ctypes.c_uint32 * len(refs))(*refs)
 
 
+# The units' log messages by instance name. One logger serves every instance
+# and lives as long as the process: pythonfmu calls the logger of the last
+# instance created, whichever instance speaks (the instance name it passes is
+# the speaker's), so a per-instance logger would be called after it was freed.
+_MESSAGES: dict[str, collections.deque[tuple[int, str]]] = {}
+_CALLBACKS: list[fmi2CallbackFunctions] = []
+
+
+def _log(_env, instance_name, status: int, _category, message) -> None:
+    name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
+    text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+    _MESSAGES.setdefault(name, collections.deque(maxlen=50)).append((int(status), " ".join(text.split())))
+
+
+def _callbacks() -> fmi2CallbackFunctions:
+    if not _CALLBACKS:
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(_log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(callbacks))
+        except Exception:  # without the proxy fmpy passes the unformatted message
+            pass
+        _CALLBACKS.append(callbacks)
+    return _CALLBACKS[0]
+
+
 class Instance:
     """One instance of an FMU; ``name`` is the unit name used in messages."""
 
@@ -189,10 +226,19 @@ class Instance:
         self.name = name
         self.time: float | None = None
         self._freed = False
+        self.messages = _MESSAGES.setdefault(name, collections.deque(maxlen=50))
+        self.messages.clear()
 
     def check(self, function: str, status: int) -> None:
         if status > 1:
-            raise FmuCallError(self.name, function, status, self.time)
+            raise FmuCallError(self.name, function, status, self.time, self.last_message())
+
+    def last_message(self) -> str:
+        """The unit's most recent log message of status Discard or worse (for error reports)."""
+        for status, message in reversed(self.messages):
+            if status >= 2:
+                return message
+        return ""
 
     # lifecycle and hot path, per FMI version
     def setup(self, start_time: float, stop_time: float) -> None: ...
@@ -211,11 +257,13 @@ class Fmi2Instance(Instance):
         md = fmu.model_description
         self._slave = FMU2Slave(guid=md.guid, unzipDirectory=str(fmu.unzip_directory), modelIdentifier=fmu.model_identifier, instanceName=name)
         try:
-            self._slave.instantiate()
+            self._slave.instantiate(callbacks=_callbacks())
         except Exception as exc:
             raise FmuCallError(name, "fmi2Instantiate", 3, None, str(exc)) from None
         f = self._slave._functions
         self._component = self._slave.component
+        # some units (pythonfmu's among them) report their errors only when logging is on
+        f["fmi2SetDebugLogging"](self._component, 1, 0, None)
         self._set = f["fmi2SetReal"]
         self._get = f["fmi2GetReal"]
         self._step = f["fmi2DoStep"]

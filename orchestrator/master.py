@@ -18,6 +18,8 @@ from __future__ import annotations
 import fnmatch
 import hashlib
 import math
+import signal
+import threading
 import time as wallclock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -44,6 +46,33 @@ class ConfigurationError(ValueError):
     def __init__(self, problems: Sequence[str]) -> None:
         self.problems = list(problems)
         super().__init__("\n".join(self.problems))
+
+
+class SignalError(RuntimeError):
+    """An exchanged signal that is not finite, or beyond any physical bound (a diverging run)."""
+
+    def __init__(self, unit: str, variable: str, value: float, time: float, bound: float | None = None, detail: str = "") -> None:
+        self.unit, self.variable, self.value, self.time = unit, variable, value, time
+        what = "not a finite number" if not math.isfinite(value) else f"beyond the physical bound {bound:g}: the run diverges"
+        because = f" (the unit reported: {detail})" if detail else ""
+        super().__init__(f"{unit}: {variable} = {value:.6g} at t = {time:.6g} s: {what}{because}")
+
+
+# Limits no rover state reaches; past them the run has diverged.
+HUB_POSITION_BOUND = 100.0  # [m]
+HUB_SPEED_BOUND = 1000.0  # [m/s]
+FORCE_BOUND = 1e8  # [N]
+
+
+def _check_signals(unit: BoundUnit, values: list[float], t: float, bounds: list[float]) -> None:
+    """Raise :class:`SignalError` for the first value of ``values`` (the unit's first
+    outputs) that is not finite or exceeds its bound."""
+    total = sum(values)
+    if math.isfinite(total) and max(map(abs, values), default=0.0) <= min(bounds, default=math.inf):
+        return
+    for port, value, bound in zip(unit.outputs, values, bounds):
+        if not math.isfinite(value) or abs(value) > bound:
+            raise SignalError(unit.name, port.contract, value, t, bound, unit.instance.last_message())
 
 
 class CoSimulationError(RuntimeError):
@@ -278,16 +307,21 @@ def run_cosimulation(
     csv_path: str | Path | None = None,
     progress: bool = False,
     on_step: Callable[[float], None] | None = None,
+    keep_in_memory: bool = True,
 ) -> RunResult:
     """Co-simulate ``system`` under ``inputs`` from ``start_time`` to ``stop_time`` [s].
 
     ``output_interval`` (a multiple of ``step_size``; default every step) sets
     how often signals are recorded; ``record`` restricts them to names
     matching any of the given patterns (``chassis.*``, ``wheel*.slip``).
-    With ``csv_path`` the rows are written as the run goes. On a failure the
-    units are terminated and :class:`CoSimulationError` carries the results up
-    to the last good step.
+    With ``csv_path`` the rows are written as the run goes; with
+    ``keep_in_memory=False`` too they are only written there (the returned
+    result then holds no samples), so memory stays flat on long runs. On a
+    failure the units are terminated and :class:`CoSimulationError` carries
+    the results up to the last good step.
     """
+    if not keep_in_memory and csv_path is None:
+        raise ValueError("keep_in_memory=False needs a csv_path: the samples must go somewhere")
     if not (math.isfinite(step_size) and step_size > 0.0):
         raise ValueError(f"step_size must be a positive number of seconds, got {step_size!r}")
     if not (math.isfinite(stop_time) and stop_time > start_time):
@@ -328,6 +362,8 @@ def run_cosimulation(
     rows: list[list[float]] = []
     times: list[float] = []
     wheel_has_terrain = [len(w.inputs) > len(REQUIRED_WHEEL_INPUTS) for w in wheels]
+    force_bounds = [FORCE_BOUND] * 3
+    hub_bounds = [HUB_POSITION_BOUND, HUB_SPEED_BOUND, HUB_SPEED_BOUND, HUB_SPEED_BOUND] * n
     for w in wheels:
         w.set_coupling_count(len(REQUIRED_WHEEL_OUTPUTS))
     chassis.set_coupling_count(hub_count)
@@ -369,16 +405,12 @@ def run_cosimulation(
             else:
                 out = outs[i]
                 w.write(values)
-            if not math.isfinite(sum(out)):
-                bad = next(p.contract for p, v in zip(w.outputs, out) if not math.isfinite(v))
-                raise FmuCallError(w.name, f"output {bad!r}", 0, t, "not a finite number")
+            _check_signals(w, out[:3], t, force_bounds)
             forces += out[:3]
             if record_now:
                 row += out
                 row += (torques[i], steers[i])
-        if not math.isfinite(sum(hub)):
-            bad = next(p.contract for p, v in zip(chassis.outputs, hub) if not math.isfinite(v))
-            raise FmuCallError(CHASSIS, f"output {bad!r}", 0, t, "not a finite number")
+        _check_signals(chassis, hub, t, hub_bounds)
         chassis.write(forces)
         coupling_values[:] = [*[list(w.in_values[:]) for w in wheels], forces]
         defect[:] = [a - b for a, b in zip(forces, predicted)] if predicted else []
@@ -386,11 +418,12 @@ def run_cosimulation(
             chassis.instance.get_real(extra_vrs, extra_values)
             full = (extra_values[:] if chassis.out_identity else [(v - p.offset) / p.scale for p, v in zip(chassis_extra, extra_values[:])]) + row
             if not math.isfinite(sum(full)):
-                bad = next(nm for nm, v in zip(names, full) if not math.isfinite(v))
-                raise FmuCallError(bad.split(".")[0], f"output {bad.split('.', 1)[1]!r}", 0, t, "not a finite number")
+                bad, value = next((nm, v) for nm, v in zip(names, full) if not math.isfinite(v))
+                raise SignalError(bad.split(".")[0], bad.split(".", 1)[1], value, t)
             kept = full if record is None else [full[j] for j in keep]
-            times.append(t)
-            rows.append(kept)
+            if keep_in_memory:
+                times.append(t)
+                rows.append(kept)
             if recorder is not None:
                 recorder.write(t, kept)
 
@@ -456,6 +489,13 @@ def run_cosimulation(
                 raise ValueError(f"event at {ev.time} s: {ev.unit} parameter {ev.name!r} is {var.variability}, not tunable")
             unit.instance.set_real(vr_array([var.value_reference]), real_array([mapping.scale * ev.value + mapping.offset]))
 
+    # Ctrl-C sets a flag checked between steps: raised asynchronously, the
+    # KeyboardInterrupt could land inside a Python unit's code, where
+    # pythonfmu turns it into a fatal error of that unit.
+    interrupted: list[bool] = []
+    previous_handler = None
+    if threading.current_thread() is threading.main_thread():
+        previous_handler = signal.signal(signal.SIGINT, lambda *_: interrupted.append(True))
     bar = None
     try:
         for u in units:
@@ -478,6 +518,8 @@ def run_cosimulation(
             bar = tqdm(total=n_steps, unit="step", delay=1.0, mininterval=0.5, leave=False)
         step_units = [chassis, *wheels]
         for k in range(n_steps + 1):
+            if interrupted:
+                raise KeyboardInterrupt
             t = start_time + k * step_size
             apply_events(t)
             exchange(t, record_now=(k % every == 0) or k == n_steps)
@@ -488,12 +530,15 @@ def run_cosimulation(
                 on_step(t)
             if bar is not None and k % 200 == 0:
                 bar.update(200 if k else 0)
-    except (FmuCallError, KeyboardInterrupt, ValueError, RuntimeError) as exc:
+    except (FmuCallError, SignalError, KeyboardInterrupt, ValueError, RuntimeError) as exc:
         metadata["wall_time_s"] = wallclock.perf_counter() - t_wall
         partial = result()
-        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
+        interrupted = isinstance(exc, KeyboardInterrupt) or "KeyboardInterrupt" in str(exc)
+        what = "interrupted" if interrupted else str(exc)
         raise CoSimulationError(what, partial, exc) from exc
     finally:
+        if previous_handler is not None:
+            signal.signal(signal.SIGINT, previous_handler)
         if bar is not None:
             bar.close()
         if recorder is not None:

@@ -38,9 +38,13 @@ class RunResult:
         path = Path(path)
         with path.open() as f:
             header = f.readline().strip().split(",")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+            has_rows = bool(f.readline().strip())
         if header[0] != "time":
             raise ValueError(f"{path}: the first column must be 'time', found {header[0]!r}")
+        if not has_rows:  # a run that failed before its first recorded step
+            data = np.empty((0, len(header)))
+        else:
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
         return cls(data[:, 0].copy(), {name: data[:, i].copy() for i, name in enumerate(header[1:], start=1)})
 
     def to_csv(self, path: str | Path) -> None:

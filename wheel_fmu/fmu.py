@@ -80,11 +80,11 @@ class WheelSuspension(PortSlave):
             self._out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs), self._patch)
         return self._out
 
-    def exit_initialization_mode(self) -> None:
+    def initialized(self) -> None:
         self._state = WheelState(0.0, 0.0, self._values["omega0"])
         self._out = None
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
+    def step(self, current_time: float, step_size: float) -> bool:
         self._state, self._substep, self._patch = advance(
             self.params, self._current_state(), WheelInputs(*self._inputs), step_size, self._substep, self._patch
         )

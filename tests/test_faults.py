@@ -1,0 +1,155 @@
+"""Faults during a run: the run stops with a message naming unit, variable and time,
+keeps its results up to the last good step, and marks its summary as failed."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import fmi
+from orchestrator.cli import main
+from orchestrator.master import CoSimulationError, run_cosimulation
+from orchestrator.results import RunResult
+from orchestrator.runner import run_scenario
+from orchestrator.scenario import load_scenario
+
+from .runs import SCENARIO_DIR
+from .third_party.c_wheel import PORT_MAP, build_c_wheel
+
+SHORT = """
+name = "short"
+[vehicle]
+wheels = 6
+initial_speed_kmh = 10.0
+[run]
+duration = 3.0
+output_interval = 0.05
+[inputs.torque]
+times = [0.0]
+values = [1.0]
+[inputs.steer]
+times = [0.0, 0.5]
+values_deg = [0.0, 5.0]
+"""
+
+
+def _port_map_toml() -> str:
+    return "{ " + ", ".join(f'"{k}" = "{v}"' for k, v in PORT_MAP.items()) + " }"
+
+
+def _run(tmp_path, text: str, fmu_dir) -> tuple[int, dict, RunResult]:
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    out = tmp_path / "out"
+    code = main(["run", str(f), "--out", str(out), "--quiet"])
+    summary = json.loads((out / "summary.json").read_text())
+    return code, summary, RunResult.from_csv(out / "results.csv")
+
+
+def _csv_is_complete(path: Path) -> None:
+    lines = path.read_text().splitlines()
+    width = len(lines[0].split(","))
+    assert all(len(line.split(",")) == width for line in lines[1:])
+
+
+@pytest.fixture
+def fmus_env(fmu_dir, monkeypatch):
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    return fmu_dir
+
+
+@pytest.mark.parametrize("status, label", [("fmi2Error", "Error"), ("fmi2Discard", "Discard"), ("fmi2Fatal", "Fatal")])
+def test_a_unit_returning_an_error_status(tmp_path, fmus_env, status, label):
+    faulty = build_c_wheel(tmp_path / "c", model_identifier="Faulty", defines={"FAULT_ON_STEP": "1.0", "FAULT_STATUS": status})
+    text = SHORT + f'\n[units.wheel3]\nfmu = "{faulty}"\nport_map = {_port_map_toml()}\n'
+    code, summary, result = _run(tmp_path, text, fmus_env)
+    assert code == 1
+    assert summary["status"] == "failed" and summary["reason"] == f"wheel3: fmi2DoStep returned {label} at t = 1 s"
+    assert result.time[-1] == pytest.approx(1.0) and len(result.time) == 21  # every recorded step up to the failing one
+    assert summary["recorded_until"] == pytest.approx(1.0)
+    _csv_is_complete(tmp_path / "out" / "results.csv")
+    assert (tmp_path / "out" / "figures" / "trajectory.png").is_file()
+
+
+def test_every_instance_is_freed_after_a_failure(tmp_path, fmu_dir, monkeypatch):
+    faulty = build_c_wheel(tmp_path / "c", model_identifier="Faulty", defines={"FAULT_ON_STEP": "0.5", "FAULT_STATUS": "fmi2Error"})
+    f = tmp_path / "s.toml"
+    f.write_text(SHORT + f'\n[units.wheel2]\nfmu = "{faulty}"\nport_map = {_port_map_toml()}\n')
+    scenario = load_scenario(f)
+    system = scenario.system(fmu_dir)
+    freed = []
+    original = fmi.Instance.terminate_and_free
+
+    def counting(self):
+        freed.append(self.name)
+        return original(self)
+
+    monkeypatch.setattr(fmi.Fmi2Instance, "terminate_and_free", counting)
+    with pytest.raises(CoSimulationError):
+        run_cosimulation(system, scenario.inputs(system.rover), stop_time=3.0)
+    assert sorted(freed) == sorted(["chassis", *(f"wheel{i}" for i in range(1, 7))])
+
+
+def test_an_exception_inside_a_python_unit(tmp_path, fmus_env):
+    code, summary, result = _run(tmp_path, SHORT + '\n[units.wheel2.parameters]\n"soil.shear_modulus" = 0.0\n', fmus_env)
+    assert code == 1 and summary["status"] == "failed"
+    assert summary["reason"].startswith("wheel2: Fx = nan at t = 0 s: not a finite number (the unit reported: wheel2: get_real failed: ")
+    assert "ZeroDivisionError: float division by zero" in summary["reason"]
+    assert len(result.time) == 0
+
+
+def test_a_nan_producing_parameter_set(tmp_path, fmus_env):
+    code, summary, _ = _run(tmp_path, SHORT + "\n[units.wheel4.parameters]\nsprung_load = 1e308\n", fmus_env)
+    assert code == 1 and summary["reason"] == "wheel4: Fx = nan at t = 0 s: not a finite number"
+
+
+def test_a_diverging_run(tmp_path, fmus_env):
+    # a negative suspension stiffness: the unsprung mass runs away within a fraction of a second
+    code, summary, result = _run(tmp_path, SHORT + "\n[units.wheel5.parameters]\nsuspension_stiffness = -1.0e7\nradial_stiffness = 0.0\n", fmus_env)
+    assert code == 1 and summary["status"] == "failed"
+    assert summary["reason"].startswith("wheel5: Fz = ") and "beyond the physical bound 1e+08: the run diverges" in summary["reason"]
+    assert 0 < len(result.time) < 61 and np.all(np.isfinite(result["chassis.X"]))
+
+
+def test_an_interrupt_keeps_the_results(fmu_dir):
+    scenario = load_scenario(SCENARIO_DIR / "front_steer.toml")
+    system = scenario.system(fmu_dir)
+
+    def interrupt(t: float) -> None:
+        if t >= 0.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(CoSimulationError, match="interrupted") as info:
+        run_cosimulation(system, scenario.inputs(system.rover), stop_time=30.0, on_step=interrupt)
+    assert info.value.result.time[-1] == pytest.approx(0.5)
+
+
+def test_ctrl_c_on_the_command_line(tmp_path, fmu_dir):
+    out = tmp_path / "out"
+    env = {"ROVER_COSIM_FMUS": str(fmu_dir), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SCENARIO_DIR / "front_steer.toml"), "--out", str(out), "--quiet"],
+                            cwd=Path(__file__).resolve().parent.parent, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not ((out / "results.csv").is_file() and (out / "results.csv").stat().st_size > 50_000):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["reason"] == "interrupted"
+    result = RunResult.from_csv(out / "results.csv")
+    assert 0.0 < result.time[-1] < 30.0
+    _csv_is_complete(out / "results.csv")
+
+
+def test_the_same_scenario_twice_gives_byte_identical_results(tmp_path, fmu_dir):
+    f = tmp_path / "s.toml"
+    f.write_text(SHORT)
+    for name in ("a", "b"):
+        run_scenario(load_scenario(f), tmp_path / name, fmu_dir=fmu_dir, progress=False, figures=False)
+    assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
