@@ -221,11 +221,15 @@ def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutp
 
 # --- implicit integration over a communication step -------------------------
 
+_NEWTON_ACCEPT = 1e-7  # relative Newton correction below which the iterate is taken
+
 def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, f: float, h: float) -> tuple[float, float]:
     """Exact solution after ``h`` of m z'' + c z' + k z = f, k > 0 (any h, no stability limit)."""
     z_eq = f / k
     y1 = z0 - z_eq
     y2 = w0
+    if y1 == 0.0 and y2 == 0.0:  # at rest in its equilibrium: stays there
+        return z0, w0
     a = -c / (2.0 * m)
     disc = a * a - k / m
     if disc > 0.0:
@@ -313,7 +317,8 @@ def _spin_step(
         else:
             return w, slope
         newton = G / slope
-        if abs(newton) <= 1e-13 * (1.0 + abs(w)):
+        if abs(newton) <= _NEWTON_ACCEPT * (1.0 + abs(w)):
+            # quadratic convergence: the next correction would be ~1e-14
             return w - newton, slope
         w -= newton
         if not lo < w < hi:
