@@ -97,6 +97,20 @@ def _host_run(args: argparse.Namespace) -> int:
     return subprocess.run(command, env=host_environment()).returncode
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from .study import load_study, plot_study, run_study
+
+    study = load_study(args.study)
+    out = Path(args.out) if args.out else Path("runs") / study.name
+    rows = run_study(study, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
+    plot_study(study, rows, out)
+    failed = [r for r in rows if r.get("status") != "ok"]
+    print(f"{study.name}: {len(rows) - len(failed)} cases ok, {len(failed)} failed; {out / 'study.csv'}, figures in {out / 'figures'}/")
+    for r in failed:
+        print(f"  case {r['case']}: {r.get('error')}")
+    return 1 if failed else 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from .compare import compare_runs
     from .runner import ensure_fmus, print_summary, run_scenario
@@ -163,6 +177,14 @@ def build_parser() -> argparse.ArgumentParser:
     host_run = sub.add_parser("host-run", help="run a command (a C FMI host) with libpython preloaded: host-run -- CMD [ARGS]")
     host_run.add_argument("command_line", nargs=argparse.REMAINDER)
     host_run.set_defaults(handler=_host_run)
+
+    sweep = sub.add_parser("sweep", help="run a design study (grid and/or Monte Carlo over scenario keys) on Dask")
+    sweep.add_argument("study", help="study TOML file (see scenarios/studies/)")
+    sweep.add_argument("--out", help="study folder (default: runs/<study name>); cases already in its study.csv are skipped")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786); default: a local cluster")
+    sweep.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(handler=_sweep)
 
     demo = sub.add_parser("demo", help="build the FMUs and run every thesis maneuver, with the 6/8-wheel comparison")
     demo.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")

@@ -345,14 +345,24 @@ def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: f
     A different wheel count re-derives every N-dependent default (SPEC §2).
     """
     file = Path(path)
+    return scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size)
+
+
+def read_toml(file: Path) -> dict[str, Any]:
+    """The TOML document in ``file``, or :class:`ScenarioError` naming the file."""
     if not file.is_file():
         raise ScenarioError(file, "", "no such scenario file")
     try:
-        data = tomllib.loads(file.read_text())
+        return tomllib.loads(file.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(file, "", f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise ScenarioError(file, "", "not a text file") from None
+
+
+def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:
+    """Check a scenario given as parsed TOML; ``file`` names it in errors and
+    anchors its relative FMU paths."""
     top = _Table(data, "", file)
     name = top.string("name", file.stem)
     description = top.string("description", "")
