@@ -119,36 +119,32 @@ def _child(path: str) -> list[Check]:
         bad = [v.name for v, x in zip(outputs, rows[-1]) if not math.isfinite(x)]
         return (FAIL, f"not finite after 0.1 s: {', '.join(bad[:5])}") if bad else (PASS, f"100 steps of 1 ms, {len(outputs)} outputs finite")
 
-    def state_round_trip():
-        if not (fmi2 and cosim.canGetAndSetFMUstate):
-            return SKIP, "canGetAndSetFMUstate is false" if fmi2 else "FMI 3.0: not checked"
+    def restore_check(capability: bool, capability_name: str, serialize: bool):
+        """Save the state after 20 steps, run 30 more, restore (through bytes if
+        ``serialize``), run them again: the outputs must be bit-identical."""
+        if not (fmi2 and capability):
+            return SKIP, f"{capability_name} is false" if fmi2 else "FMI 3.0: not checked"
         inst = started("state")
         run(inst, 20)
         slave = inst._slave
         state = slave.getFMUstate()
+        blob = slave.serializeFMUstate(state) if serialize else None
         first = run(inst, 30, t0=0.02)
-        slave.setFMUstate(state)
-        again = run(inst, 30, t0=0.02)
-        slave.freeFMUstate(state)
-        inst.terminate_and_free()
-        return (PASS, "restore then 30 steps: bit-identical outputs") if first == again else (FAIL, "outputs after restoring the state differ")
-
-    def serialization():
-        if not (fmi2 and cosim.canSerializeFMUstate):
-            return SKIP, "canSerializeFMUstate is false" if fmi2 else "FMI 3.0: not checked"
-        inst = started("serialize")
-        run(inst, 20)
-        slave = inst._slave
-        state = slave.getFMUstate()
-        blob = slave.serializeFMUstate(state)
-        first = run(inst, 30, t0=0.02)
-        restored = slave.deSerializeFMUstate(blob)
+        restored = slave.deSerializeFMUstate(blob) if serialize else state
         slave.setFMUstate(restored)
         again = run(inst, 30, t0=0.02)
         slave.freeFMUstate(state)
-        slave.freeFMUstate(restored)
+        if serialize:
+            slave.freeFMUstate(restored)
         inst.terminate_and_free()
-        return (PASS, f"{len(blob)} bytes; bit-identical after deserializing") if first == again else (FAIL, "outputs after deserializing differ")
+        how = f"{len(blob)} bytes; bit-identical after deserializing" if serialize else "restore then 30 steps: bit-identical outputs"
+        return (PASS, how) if first == again else (FAIL, "outputs after restoring the state differ")
+
+    def state_round_trip():
+        return restore_check(cosim.canGetAndSetFMUstate, "canGetAndSetFMUstate", serialize=False)
+
+    def serialization():
+        return restore_check(cosim.canSerializeFMUstate, "canSerializeFMUstate", serialize=True)
 
     def reset():
         inst = started("reset")

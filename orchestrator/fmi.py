@@ -248,7 +248,20 @@ class Instance:
     def get_real(self, vrs: ctypes.Array, values: ctypes.Array) -> None: ...
     def do_step(self, t: float, h: float) -> None: ...
     def set_integer(self, vrs: list[int], values: list[int]) -> None: ...
-    def terminate_and_free(self) -> None: ...
+
+    _prefix = "fmi2"
+
+    def terminate_and_free(self) -> None:
+        """Terminate and free the instance, once; the library stays loaded: other
+        instances of this FMU may share it, and pythonfmu's must stay loaded."""
+        if self._freed:
+            return
+        self._freed = True
+        f = self._slave._functions
+        try:
+            f[f"{self._prefix}Terminate"](self._component)
+        finally:
+            f[f"{self._prefix}FreeInstance"](self._component)
 
 
 class Fmi2Instance(Instance):
@@ -299,20 +312,11 @@ class Fmi2Instance(Instance):
         arr = (ctypes.c_int * len(values))(*values)
         self.check("fmi2SetInteger", self._set_int(self._component, vr_array(vrs), len(vrs), arr))
 
-    def terminate_and_free(self) -> None:
-        if self._freed:
-            return
-        self._freed = True
-        f = self._slave._functions
-        try:
-            f["fmi2Terminate"](self._component)
-        finally:
-            # fmi2FreeInstance without unloading the library: other instances of
-            # this FMU may share it, and pythonfmu's library must stay loaded
-            f["fmi2FreeInstance"](self._component)
 
 
 class Fmi3Instance(Instance):
+    _prefix = "fmi3"
+
     def __init__(self, fmu: FmuFile, name: str) -> None:
         super().__init__(fmu, name)
         md = fmu.model_description
@@ -368,12 +372,3 @@ class Fmi3Instance(Instance):
     def set_integer(self, vrs: list[int], values: list[int]) -> None:
         self._slave.setInt32(vrs, values)
 
-    def terminate_and_free(self) -> None:
-        if self._freed:
-            return
-        self._freed = True
-        f = self._slave._functions
-        try:
-            f["fmi3Terminate"](self._component)
-        finally:
-            f["fmi3FreeInstance"](self._component)

@@ -197,20 +197,17 @@ def _bind(system: SystemSpec, name: str, fmu: FmuFile, problems: list[str], reco
         required_out = list(REQUIRED_WHEEL_OUTPUTS)
         optional_in = ["terrain_z"]
         optional_out = [p.name for p in contract.values() if p.causality == "output" and p.name not in required_out]
-    for port_name in required_in + optional_in:
-        mapping = spec.mapping(port_name)
-        if port_name in optional_in and mapping.variable not in fmu.variables:
-            continue
-        bound = _resolve(name, fmu, port_name, mapping, "input", contract[port_name].unit, problems)
-        if bound:
-            inputs.append(bound)
-    for port_name in required_out + (optional_out if record_diagnostics or name == CHASSIS else []):
-        mapping = spec.mapping(port_name)
-        if port_name in optional_out and mapping.variable not in fmu.variables:
-            continue
-        bound = _resolve(name, fmu, port_name, mapping, "output", contract[port_name].unit, problems)
-        if bound:
-            outputs.append(bound)
+    for causality, required, optional, bound_list in (
+        ("input", required_in, optional_in, inputs),
+        ("output", required_out, optional_out if record_diagnostics or name == CHASSIS else [], outputs),
+    ):
+        for port_name in required + optional:
+            mapping = spec.mapping(port_name)
+            if port_name in optional and mapping.variable not in fmu.variables:
+                continue  # optional ports the unit lacks are skipped
+            bound = _resolve(name, fmu, port_name, mapping, causality, contract[port_name].unit, problems)
+            if bound:
+                bound_list.append(bound)
     for key in spec.port_map:
         if key not in contract:
             problems.append(f"{name}: port map names {key!r}, which is not a port of the {name.rstrip('0123456789')} contract")
