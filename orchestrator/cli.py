@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from collections.abc import Sequence
@@ -208,5 +209,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def entry_point() -> None:
+    """The console script: main(), then an exit that skips pythonfmu's teardown."""
+    code = main()
+    from . import fmi
+
+    if fmi.LOADED:
+        # pythonfmu's libraries can corrupt the heap while the interpreter shuts
+        # down; everything is written and flushed, so leave without that teardown
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

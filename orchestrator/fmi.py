@@ -195,6 +195,11 @@ def vr_array(refs: list[int]) -> ctypes.Array:
 _MESSAGES: dict[str, collections.deque[tuple[int, str]]] = {}
 _CALLBACKS: list[fmi2CallbackFunctions] = []
 
+# Set once an FMU library has been loaded into this process: pythonfmu's
+# libraries can corrupt the heap at interpreter shutdown, so entry points then
+# leave through os._exit after flushing (see orchestrator.cli.main).
+LOADED = False
+
 
 def _log(_env, instance_name, status: int, _category, message) -> None:
     name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
@@ -222,6 +227,8 @@ class Instance:
     """One instance of an FMU; ``name`` is the unit name used in messages."""
 
     def __init__(self, fmu: FmuFile, name: str) -> None:
+        global LOADED
+        LOADED = True
         self.fmu = fmu
         self.name = name
         self.time: float | None = None

@@ -1,7 +1,10 @@
+import os
+import sys
 from pathlib import Path
 
 import pytest
 
+from orchestrator import fmi
 from orchestrator.build import build_fmus
 
 
@@ -11,3 +14,20 @@ def fmu_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("fmus")
     build_fmus(out)
     return out
+
+
+# pythonfmu's libraries can corrupt the heap while the interpreter shuts down
+# ("corrupted double-linked list" after every test passed); once the session
+# is over and reported, leave without that teardown.
+_SESSION: dict[str, int] = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _SESSION["status"] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    if "status" in _SESSION and fmi.LOADED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_SESSION["status"])
