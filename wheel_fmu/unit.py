@@ -88,10 +88,6 @@ OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields
 INPUT_NAMES: tuple[str, ...] = WheelInputs._fields
 
 
-def static_sinkage(params: WheelUnitParams) -> float:
-    return sinkage(params.static_wheel_load, params.wheel_width, 2.0 * params.wheel_radius, params.soil)
-
-
 def linearised_soil_stiffness(wheel_load: float, wheel_sinkage: float, soil: Soil) -> float:
     """dW/dz of Eq. 3.2 at a load: ((2n+1)/2) W/z [N/m] (SPEC §2 default of k_t)."""
     return (2.0 * soil.n + 1.0) / 2.0 * wheel_load / wheel_sinkage
