@@ -125,6 +125,7 @@ def load_study(path: str | Path) -> Study:
     axes = list(grid)
     mc = data.get("monte_carlo")
     draws: list[dict[str, Any]] = [{}]
+    mc_axes: list[str] = []
     if mc is not None:
         draws, mc_axes = _draws(file, mc)
         axes += mc_axes
@@ -138,6 +139,7 @@ def load_study(path: str | Path) -> Study:
     if mc is not None:
         axes.append("draw")
     study = Study(file, str(data.get("name", file.stem)), str(data.get("description", "")), base_file, base, axes, cases, keep_runs)
+    study.meta["monte_carlo_axes"] = mc_axes if mc is not None else []
     for values in cases:  # every case must be a valid scenario before anything runs
         try:
             scenario_from_data(case_data(study, values), base_file)
@@ -340,7 +342,7 @@ def plot_study(study: Study, rows: list[dict[str, Any]], out_dir: str | Path) ->
     out.mkdir(parents=True, exist_ok=True)
     ok = [r for r in rows if r.get("status") == "ok"]
     axes = [a for a in study.axes if a != "draw"] or ["case"]
-    written = []
+    written = [p for p in (plot_configurations(study, rows, out_dir),) if p is not None]
     for figure in KEY_FIGURES:
         fig, panels = plt.subplots(1, len(axes), figsize=(5 * len(axes), 4), squeeze=False)
         for ax, axis in zip(panels[0], axes):
@@ -363,6 +365,55 @@ def plot_study(study: Study, rows: list[dict[str, Any]], out_dir: str | Path) ->
         plt.close(fig)
         written.append(path)
     return written
+
+
+def plot_configurations(study: Study, rows: list[dict[str, Any]], out_dir: str | Path) -> Path | None:
+    """Configurations side by side: for a grid, each key figure as grouped bars,
+    one group per value of the first axis, one bar per combination of the others
+    (mean over Monte Carlo draws)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grid_axes = [a for a in study.axes if a != "draw" and a not in _mc_axes(study)]
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if not grid_axes or not ok:
+        return None
+    first, rest = grid_axes[0], grid_axes[1:]
+    groups = sorted({str(r[first]) for r in ok}, key=_sort_key)
+    series = sorted({tuple(str(r[a]) for a in rest) for r in ok}, key=lambda t: tuple(_sort_key(x) for x in t))
+    fig, panels = plt.subplots(2, 4, figsize=(18, 8), squeeze=False)
+    width = 0.8 / max(len(series), 1)
+    for ax, figure in zip(panels.flat, KEY_FIGURES):
+        for k, combo in enumerate(series):
+            means = []
+            for g in groups:
+                values = [float(r[figure]) for r in ok if str(r[first]) == g and tuple(str(r[a]) for a in rest) == combo]
+                means.append(sum(values) / len(values) if values else math.nan)
+            label = ", ".join(f"{a}={v}" for a, v in zip(rest, combo)) or None
+            ax.bar([i + k * width for i in range(len(groups))], means, width, label=label)
+        ax.set_xticks([i + width * (len(series) - 1) / 2 for i in range(len(groups))], groups)
+        ax.set_xlabel(first)
+        ax.set_title(figure)
+        ax.grid(True, axis="y", alpha=0.3)
+    if rest:
+        panels.flat[0].legend(fontsize="small")
+    fig.suptitle(f"{study.name}: configurations side by side")
+    fig.tight_layout()
+    path = Path(out_dir) / "figures" / "configurations.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _mc_axes(study: Study) -> set[str]:
+    return set(study.meta.get("monte_carlo_axes", ()))
+
+
+def _sort_key(text: str):
+    return (0, float(text), "") if _is_number(text) else (1, 0.0, text)
 
 
 def _is_number(text: str) -> bool:

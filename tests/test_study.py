@@ -76,6 +76,7 @@ def test_the_thesis_comparison_study(tmp_path, fmu_dir, monkeypatch):
     rows = (tmp_path / "cmp" / "study.csv").read_text().splitlines()
     assert len(rows) == 7
     assert (tmp_path / "cmp" / "figures" / "peak_yaw_rate_deg_s.png").is_file()
+    assert (tmp_path / "cmp" / "figures" / "configurations.png").is_file()
 
 
 @pytest.mark.slow
