@@ -48,7 +48,7 @@ def test_a_small_study_with_a_failing_case(small_run):
     assert lines[0].split(",")[:4] == ["case", "vehicle.wheels", "run.duration", "units.wheel2.parameters.sprung_load"]
     assert set(KEY_FIGURES) <= set(lines[0].split(",")) and len(lines) == 5
     figures = plot_study(study, rows, tmp / "out")
-    assert {p.name for p in figures} == {f"{k}.png" for k in KEY_FIGURES}
+    assert {p.name for p in figures} == {f"{k}.png" for k in KEY_FIGURES} | {"configurations.png"}
 
 
 def test_a_study_resumes(small_run, fmu_dir):
