@@ -10,7 +10,7 @@ from orchestrator.system import PortMapping, SystemSpec, UnitSpec
 
 from .maneuver_checks import check_accel_coast, check_accel_coast_6_vs_8, check_double_vs_front, check_front_steer, check_motor_loss
 from .runs import cosim, reference, relative_error
-from .third_party.c_wheel import PORT_MAP, build_c_wheel
+from .third_party.c_wheel import FMI3_PORT_MAP, PORT_MAP, build_c_wheel, build_fmi3_wheel
 
 MANEUVERS = ("accel_coast", "front_steer", "double_steer", "motor_loss")
 
@@ -100,6 +100,21 @@ def test_a_c_wheel_unit_with_other_names_replaces_a_default_unit(fmu_dir, tmp_pa
     for name in ("chassis.X", "chassis.Y", "chassis.yaw", "chassis.vx", "wheel3.omega", "wheel3.Fx", "wheel3.Fy", "wheel3.slip", "wheel3.sinkage"):
         assert np.abs(a[name] - b[name]).max() <= 1e-9 * max(np.ptp(a[name]), 1.0), name
     assert "wheel3.traction" in a.names() and "wheel3.traction" not in b.names()  # diagnostics it lacks are not recorded
+
+
+def test_an_fmi3_wheel_unit_replaces_a_default_unit(fmu_dir, tmp_path):
+    pytest.importorskip("pythonfmu3")
+    fmu3 = build_fmi3_wheel(tmp_path)
+    system, inputs = _front_steer(fmu_dir)
+    wheels = list(system.wheels)
+    wheels[2] = UnitSpec(fmu=fmu3, port_map=FMI3_PORT_MAP)
+    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir)
+    a = run_cosimulation(system, inputs, stop_time=5.0, step_size=0.005)
+    b = run_cosimulation(swapped, inputs, stop_time=5.0, step_size=0.005)
+    assert b.metadata["fmus"]["wheel3"]["path"].endswith("Fmi3Wheel.fmu")
+    assert "soil.cohesion" in b.metadata["skipped_parameters"]["wheel3"]  # parameters it lacks are listed, not fatal
+    for name in ("chassis.X", "chassis.Y", "chassis.yaw", "wheel3.omega", "wheel3.Fx", "wheel3.wheel_load"):
+        assert np.abs(a[name] - b[name]).max() <= 1e-12 * max(np.ptp(a[name]), 1.0), name
 
 
 def test_an_explicit_port_map_scale(fmu_dir, tmp_path):
