@@ -98,7 +98,9 @@ def bulldozing_resistance(sinkage_m: float, width: float, radius: float, soil: S
     phi = soil.friction_angle
     c = soil.cohesion
     gamma = soil.unit_weight
-    theta_f = entry_angle(z, radius)
+    # Eq. 3.17 holds for a wheel sunk less than its radius; beyond, sin(theta_f + phi)
+    # turns negative and the resistance would push the wheel: theta_f is capped at 90 deg
+    theta_f = min(entry_angle(z, radius), math.pi / 2.0)
     l0 = z * math.tan(math.pi / 4.0 - phi / 2.0) ** 2
     front = 0.0
     sin_tf = math.sin(theta_f)
