@@ -137,6 +137,11 @@ def _demo(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _overrides(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--step", type=float, help="communication step [s], overriding the file's")
+    parser.add_argument("--wheels", type=int, help="wheel count, overriding the file's; N-dependent defaults are re-derived")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rover-cosim", description="Modular FMI co-simulation of a pressurized lunar rover.")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -150,8 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario file: results.csv, summary.json and figures/")
     run.add_argument("scenario", help="scenario TOML file (see scenarios/)")
     run.add_argument("--out", help="output folder (default: runs/<scenario name>)")
-    run.add_argument("--step", type=float, help="communication step [s], overriding the file's")
-    run.add_argument("--wheels", type=int, help="wheel count, overriding the file's; N-dependent defaults are re-derived")
+    _overrides(run)
     run.add_argument("--reference", action="store_true", help="solve the monolithic reference instead of co-simulating the FMUs")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(handler=_run)
@@ -164,8 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
     ssp = sub.add_parser("export-ssp", help="write the configured system, its parameters and inputs as an SSP 1.0 archive")
     ssp.add_argument("scenario", help="scenario TOML file")
     ssp.add_argument("--out", default="rover.ssp", help="archive to write (default: rover.ssp)")
-    ssp.add_argument("--wheels", type=int, help="wheel count, overriding the file's")
-    ssp.add_argument("--step", type=float, help="communication step [s], overriding the file's")
+    _overrides(ssp)
     ssp.set_defaults(handler=_export_ssp)
 
     check = sub.add_parser("check", help="compliance checks of FMUs (default: the FMUs in fmus/)")

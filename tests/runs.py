@@ -51,3 +51,24 @@ def relative_error(result: RunResult, ref: RunResult, name: str) -> float | None
     if span < 1e-6:
         return None
     return float(np.abs(np.interp(ref.time, result.time, result[name]) - ref[name]).max() / span)
+
+
+def short_turn(duration: float) -> str:
+    """A small scenario file: 10 km/h, T = T_min, the front wheels at 5 deg from 0.5 s."""
+    return f"""
+name = "short_turn"
+description = "{duration:g} seconds of a left turn"
+[vehicle]
+wheels = 6
+initial_speed_kmh = 10.0
+[run]
+duration = {duration!r}
+step = 0.005
+output_interval = 0.05
+[inputs.torque]
+times = [0.0]
+values = [1.0]
+[inputs.steer]
+times = [0.0, 0.5]
+values_deg = [0.0, 5.0]
+"""

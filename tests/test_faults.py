@@ -18,24 +18,10 @@ from orchestrator.results import RunResult
 from orchestrator.runner import run_scenario
 from orchestrator.scenario import load_scenario
 
-from .runs import SCENARIO_DIR
+from .runs import SCENARIO_DIR, short_turn
 from .third_party.c_wheel import PORT_MAP, build_c_wheel
 
-SHORT = """
-name = "short"
-[vehicle]
-wheels = 6
-initial_speed_kmh = 10.0
-[run]
-duration = 3.0
-output_interval = 0.05
-[inputs.torque]
-times = [0.0]
-values = [1.0]
-[inputs.steer]
-times = [0.0, 0.5]
-values_deg = [0.0, 5.0]
-"""
+SHORT = short_turn(3.0)
 
 
 def _port_map_toml() -> str:

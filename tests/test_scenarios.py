@@ -12,25 +12,9 @@ from orchestrator.results import RunResult
 from orchestrator.runner import run_scenario
 from orchestrator.scenario import load_scenario
 
-from .runs import SCENARIO_DIR, SCENARIO_FILES
+from .runs import SCENARIO_DIR, SCENARIO_FILES, short_turn
 
-SHORT = """
-name = "short_turn"
-description = "two seconds of a left turn"
-[vehicle]
-wheels = 6
-initial_speed_kmh = 10.0
-[run]
-duration = 2.0
-step = 0.005
-output_interval = 0.05
-[inputs.torque]
-times = [0.0]
-values = [1.0]
-[inputs.steer]
-times = [0.0, 0.5]
-values_deg = [0.0, 5.0]
-"""
+SHORT = short_turn(2.0)
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIO_FILES))
