@@ -11,8 +11,6 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from pythonfmu import DefaultExperiment
-
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
@@ -24,8 +22,6 @@ class Chassis(PortSlave):
     """Chassis of the lunar rover: planar motion, heave, pitch and roll under the wheel forces."""
 
     description = f"Rigid chassis of a lunar rover with up to {MAX_WHEELS} wheels: planar motion, heave, pitch, roll (SPEC §4)"
-    author = "rover-cosim"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=0.005)
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from pythonfmu import DefaultExperiment
-
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
@@ -21,8 +19,6 @@ class DriverSchedule(PortSlave):
     """Torque and steering of every wheel over time, from a JSON schedule parameter."""
 
     description = f"Driver inputs of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules"
-    author = "rover-cosim"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=0.005)
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:

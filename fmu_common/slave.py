@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Integer, Real, String
 
@@ -29,6 +29,9 @@ class PortSlave(Fmi2Slave):
     """
 
     ports: list[Port] = []
+    author = "rover-cosim"
+    # the thesis' maneuvers: 30 s at the default 5 ms step
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=0.005)
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)

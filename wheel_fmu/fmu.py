@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from pythonfmu import DefaultExperiment
-
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
@@ -23,8 +21,6 @@ class WheelSuspension(PortSlave):
     """Wheel-suspension unit of the lunar rover: quarter-car suspension, wheel spin, Bekker-Wong soil."""
 
     description = "Wheel-suspension unit of a lunar rover: 2-DOF quarter car, wheel spin, Bekker/Janosi-Hanamoto soil (SPEC §3)"
-    author = "rover-cosim"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=0.005)
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:
