@@ -47,7 +47,7 @@ class DriverSchedule(PortSlave):
         if self._schedules is None:
             torque, steer = decode_schedules(self._text)
             self._schedules = [s for pair in zip(torque, steer) for s in pair]
-        return self._schedules[index](self._time) if index < len(self._schedules) else 0.0
+        return self._schedules[index].at_communication_point(self._time) if index < len(self._schedules) else 0.0
 
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._time = start_time

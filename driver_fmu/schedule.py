@@ -50,6 +50,19 @@ class Schedule:
         v0, v1 = self.values[i], self.values[i + 1]
         return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
 
+    def at_communication_point(self, t: float) -> float:
+        """The value at ``t``, taking a switching instant within 1e-9 s (relative) ahead as reached:
+        a unit's time t_k + h may fall an ulp short of the instant t_(k+1) it stands for."""
+        reach = t + 1e-9 * max(1.0, abs(t))
+        i = bisect.bisect_right(self.times, reach) - 1
+        if i < 0:
+            return self.values[0]
+        if self.interpolation == "hold" or i == len(self.times) - 1:
+            return self.values[i]
+        t0, t1 = self.times[i], self.times[i + 1]
+        v0, v1 = self.values[i], self.values[i + 1]
+        return v0 + (v1 - v0) * (min(max(t, t0), t1) - t0) / (t1 - t0)
+
     def scaled(self, factor: float) -> Schedule:
         return Schedule(self.times, tuple(v * factor for v in self.values), self.interpolation)
 

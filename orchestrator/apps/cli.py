@@ -10,8 +10,8 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from .fmi import FmuError
-from .master import ConfigurationError
+from ..cosim import ConfigurationError
+from ..fmi import FmuError
 from .scenario import ScenarioError
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
@@ -20,7 +20,7 @@ DEMO_COMPARISONS = {"compare_accel_coast_6w_8w": ("accel_coast_6w", "accel_coast
 
 
 def _static(args: argparse.Namespace) -> int:
-    from .static import format_static_table, static_table
+    from ..rover.static import format_static_table, static_table
 
     rows = static_table(tuple(args.wheels))
     print(json.dumps(rows, indent=2) if args.json else format_static_table(rows))
@@ -53,7 +53,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 def _export_ssp(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
-    from .ssp import export_ssp
+    from .export import export_ssp
 
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
     try:
@@ -66,9 +66,9 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from .compliance import PASS, SKIP, as_json, check_fmu, format_checks
+    from ..tools.compliance import PASS, SKIP, as_json, check_fmu, format_checks
     from .runner import ensure_fmus
-    from .system import default_fmu_dir
+    from ..rover.spec import default_fmu_dir
 
     paths = [Path(p) for p in args.fmus]
     if not paths:
@@ -81,7 +81,7 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _host_env(args: argparse.Namespace) -> int:
-    from .host import shell_exports
+    from ..tools.host import shell_exports
 
     print(shell_exports())
     return 0
@@ -90,7 +90,7 @@ def _host_env(args: argparse.Namespace) -> int:
 def _host_run(args: argparse.Namespace) -> int:
     import subprocess
 
-    from .host import host_environment
+    from ..tools.host import host_environment
 
     command = args.command_line[1:] if args.command_line[:1] == ["--"] else args.command_line
     if not command:
@@ -116,7 +116,7 @@ def _demo(args: argparse.Namespace) -> int:
     from .compare import compare_runs
     from .runner import ensure_fmus, print_summary, run_scenario
     from .scenario import load_scenario
-    from .system import default_fmu_dir
+    from ..rover.spec import default_fmu_dir
 
     out = Path(args.out)
     ensure_fmus(default_fmu_dir())
@@ -215,9 +215,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 def entry_point() -> None:
     """The console script: main(), then an exit that skips pythonfmu's teardown."""
     code = main()
-    from . import fmi
+    from .. import fmi
 
-    if fmi.LOADED:
+    if fmi.libraries_loaded():
         # pythonfmu's libraries can corrupt the heap while the interpreter shuts
         # down; everything is written and flushed, so leave without that teardown
         sys.stdout.flush()

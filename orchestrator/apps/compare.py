@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .figures import plot_comparison
-from .results import RunResult
+from ..cosim.results import RunResult
+from ..rover.figures import plot_comparison
 
 
 def load_run(folder: Path) -> tuple[str, RunResult, int, dict]:

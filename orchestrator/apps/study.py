@@ -263,7 +263,7 @@ def run_study(study: Study, out_dir: str | Path, *, scheduler: str | None = None
     from dask.distributed import Client, LocalCluster, as_completed
 
     from .runner import ensure_fmus
-    from .system import default_fmu_dir
+    from ..rover.spec import default_fmu_dir
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,28 +1,15 @@
-"""Loading FMUs and calling them: the thin FMI layer of the master.
+"""FMU instances: the raw ctypes functions of fmpy behind one interface for FMI 2.0 and 3.0.
 
-:class:`FmuFile` opens an FMU archive safely (no entry may leave its private
-extraction folder, which is removed on :meth:`FmuFile.close`), reads its model
-description and checks that it is a co-simulation FMU of FMI 2.0 or 3.0 with a
-binary for this platform. :class:`Instance` wraps one instance with the raw
-ctypes functions of fmpy, called with preallocated arrays, and turns every
-status worse than a warning into :class:`FmuCallError`.
+:class:`Instance` wraps one instance, called with preallocated arrays, and
+turns every status worse than a warning into :class:`FmuCallError`.
 """
 
 from __future__ import annotations
 
 import collections
 import ctypes
-import platform
-import shutil
-import sys
-import tempfile
-import zipfile
-from dataclasses import dataclass
-from pathlib import Path, PurePosixPath
-from typing import Any
-from xml.etree import ElementTree
 
-from fmpy import calloc, free, read_model_description
+from fmpy import calloc, free
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -32,152 +19,9 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave
 
+from .archive import FmuFile
+
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
-
-_REAL_TYPES = ("Real", "Float64", "Float32")
-_INTEGER_TYPES = ("Integer", "Int32", "Int64", "Int16", "Int8", "UInt32", "UInt64", "UInt16", "UInt8", "Enumeration")
-
-
-class FmuError(Exception):
-    """An FMU file that cannot be used, with the file named."""
-
-
-class FmuCallError(RuntimeError):
-    """An FMI function that returned Error, Fatal or Discard (or raised inside a Python unit)."""
-
-    def __init__(self, unit: str, function: str, status: int, time: float | None = None, detail: str = "") -> None:
-        self.unit = unit
-        self.function = function
-        self.status = status
-        self.time = time
-        when = "" if time is None else f" at t = {time:.6g} s"
-        extra = f": {detail}" if detail else ""
-        super().__init__(f"{unit}: {function} returned {STATUS_NAMES.get(status, status)}{when}{extra}")
-
-
-@dataclass(frozen=True)
-class Variable:
-    """One model variable, with its unit resolved to SI base-unit exponents."""
-
-    name: str
-    value_reference: int
-    causality: str
-    variability: str
-    type: str
-    unit: str | None
-    base_exponents: tuple[tuple[str, int], ...] | None  # None: no unit declared
-    factor: float  # SI value = factor * value + offset
-    offset: float
-    start: Any
-
-    @property
-    def is_real(self) -> bool:
-        return self.type in _REAL_TYPES
-
-    @property
-    def is_integer(self) -> bool:
-        return self.type in _INTEGER_TYPES
-
-
-def _platform_binary_dir() -> tuple[str, str]:
-    """(FMI 2 platform folder, FMI 3 platform tuple) of this machine."""
-    machine = platform.machine().lower()
-    arch3 = {"amd64": "x86_64", "x86_64": "x86_64", "aarch64": "aarch64", "arm64": "aarch64"}.get(machine, machine)
-    if sys.platform.startswith("linux"):
-        return "linux64", f"{arch3}-linux"
-    if sys.platform == "darwin":
-        return "darwin64", f"{arch3}-darwin"
-    return "win64", f"{arch3}-windows"
-
-
-def _safe_extract(path: Path, archive: zipfile.ZipFile, target: Path) -> None:
-    root = target.resolve()
-    for info in archive.infolist():
-        name = info.filename
-        pure = PurePosixPath(name.replace("\\", "/"))
-        if pure.is_absolute() or ":" in name or ".." in pure.parts:
-            raise FmuError(f"{path}: archive entry {name!r} would be written outside the extraction folder")
-        destination = (root / pure).resolve()
-        if root not in destination.parents and destination != root:
-            raise FmuError(f"{path}: archive entry {name!r} would be written outside the extraction folder")
-    archive.extractall(root)
-
-
-class FmuFile:
-    """An FMU archive opened for co-simulation.
-
-    Raises :class:`FmuError` naming the file when it is missing, not a zip
-    archive, unsafe, lacks or has a malformed model description, is not a
-    co-simulation FMU of FMI 2.0/3.0, or has no binary for this platform.
-    """
-
-    def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-        if not self.path.is_file():
-            raise FmuError(f"{self.path}: no such FMU file")
-        if not zipfile.is_zipfile(self.path):
-            raise FmuError(f"{self.path}: not an FMU (not a zip archive)")
-        self._tmp = Path(tempfile.mkdtemp(prefix="rover_fmu_"))
-        try:
-            self._open()
-        except BaseException:
-            self.close()
-            raise
-
-    def _open(self) -> None:
-        with zipfile.ZipFile(self.path) as archive:
-            if "modelDescription.xml" not in archive.namelist():
-                raise FmuError(f"{self.path}: no modelDescription.xml in the archive")
-            _safe_extract(self.path, archive, self._tmp)
-        try:
-            version = ElementTree.parse(self._tmp / "modelDescription.xml").getroot().get("fmiVersion")
-        except ElementTree.ParseError as exc:
-            raise FmuError(f"{self.path}: malformed modelDescription.xml: {exc}") from None
-        if version not in ("2.0", "3.0"):
-            raise FmuError(f"{self.path}: FMI version {version} is not supported (expected 2.0 or 3.0)")
-        try:
-            md = read_model_description(str(self._tmp / "modelDescription.xml"), validate=False)
-        except Exception as exc:  # fmpy raises plain Exceptions and lxml errors
-            raise FmuError(f"{self.path}: malformed modelDescription.xml: {exc}") from None
-        if md.coSimulation is None:
-            kinds = ", ".join(k for k in ("modelExchange", "scheduledExecution") if getattr(md, k, None) is not None) or "none"
-            raise FmuError(f"{self.path}: not a co-simulation FMU (it supports: {kinds})")
-        self.model_description = md
-        self.fmi_version = md.fmiVersion
-        self.model_identifier = md.coSimulation.modelIdentifier
-        folder2, folder3 = _platform_binary_dir()
-        binaries = self._tmp / "binaries" / (folder2 if md.fmiVersion == "2.0" else folder3)
-        suffix = ".so" if sys.platform.startswith("linux") else ".dylib" if sys.platform == "darwin" else ".dll"
-        library = binaries / f"{self.model_identifier}{suffix}"
-        if not library.is_file():
-            raise FmuError(f"{self.path}: no binary for this platform (expected {library.relative_to(self._tmp)})")
-        units = {u.name: u for u in (md.unitDefinitions or [])}
-        self.variables: dict[str, Variable] = {}
-        for v in md.modelVariables:
-            unit_name = v.unit or (v.declaredType.unit if getattr(v, "declaredType", None) is not None else None)
-            exponents = None
-            factor, offset = 1.0, 0.0
-            if unit_name:
-                unit = units.get(unit_name)
-                if unit is not None and unit.baseUnit is not None:
-                    base = unit.baseUnit
-                    exponents = tuple((k, int(getattr(base, k))) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if int(getattr(base, k)))
-                    factor, offset = float(base.factor), float(base.offset)
-            self.variables[v.name] = Variable(
-                v.name, int(v.valueReference), v.causality or "local", v.variability or "continuous", v.type,
-                unit_name, exponents, factor, offset, v.start,
-            )
-
-    def instantiate(self, instance_name: str) -> Instance:
-        cls = Fmi2Instance if self.fmi_version == "2.0" else Fmi3Instance
-        return cls(self, instance_name)
-
-    def close(self) -> None:
-        shutil.rmtree(self._tmp, ignore_errors=True)
-
-    @property
-    def unzip_directory(self) -> Path:
-        return self._tmp
 
 
 def real_array(values: list[float]) -> ctypes.Array:
@@ -197,8 +41,13 @@ _CALLBACKS: list[fmi2CallbackFunctions] = []
 
 # Set once an FMU library has been loaded into this process: pythonfmu's
 # libraries can corrupt the heap at interpreter shutdown, so entry points then
-# leave through os._exit after flushing (see orchestrator.cli.main).
-LOADED = False
+# leave through os._exit after flushing (see orchestrator.apps.cli.main).
+_LOADED: list[bool] = []
+
+
+def libraries_loaded() -> bool:
+    """Whether any FMU library was loaded into this process."""
+    return bool(_LOADED)
 
 
 def _log(_env, instance_name, status: int, _category, message) -> None:
@@ -223,12 +72,24 @@ def _callbacks() -> fmi2CallbackFunctions:
     return _CALLBACKS[0]
 
 
+class FmuCallError(RuntimeError):
+    """An FMI function that returned Error, Fatal or Discard (or raised inside a Python unit)."""
+
+    def __init__(self, unit: str, function: str, status: int, time: float | None = None, detail: str = "") -> None:
+        self.unit = unit
+        self.function = function
+        self.status = status
+        self.time = time
+        when = "" if time is None else f" at t = {time:.6g} s"
+        extra = f": {detail}" if detail else ""
+        super().__init__(f"{unit}: {function} returned {STATUS_NAMES.get(status, status)}{when}{extra}")
+
+
 class Instance:
     """One instance of an FMU; ``name`` is the unit name used in messages."""
 
     def __init__(self, fmu: FmuFile, name: str) -> None:
-        global LOADED
-        LOADED = True
+        _LOADED[:] = [True]
         self.fmu = fmu
         self.name = name
         self.time: float | None = None
@@ -255,6 +116,25 @@ class Instance:
     def get_real(self, vrs: ctypes.Array, values: ctypes.Array) -> None: ...
     def do_step(self, t: float, h: float) -> None: ...
     def set_integer(self, vrs: list[int], values: list[int]) -> None: ...
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None: ...
+    def set_string(self, vrs: list[int], values: list[str]) -> None: ...
+
+    def get_state(self) -> object:
+        """The unit's whole FMU state (a handle; free it with :meth:`free_state`)."""
+        try:
+            return self._slave.getFMUstate()
+        except Exception as exc:
+            raise FmuCallError(self.name, f"{self._prefix}GetFMUstate", 3, self.time, str(exc)) from None
+
+    def set_state(self, state: object, time: float) -> None:
+        try:
+            self._slave.setFMUstate(state)
+        except Exception as exc:
+            raise FmuCallError(self.name, f"{self._prefix}SetFMUstate", 3, self.time, str(exc)) from None
+        self.time = time
+
+    def free_state(self, state: object) -> None:
+        self._slave.freeFMUstate(state)
 
     _prefix = "fmi2"
 
@@ -319,6 +199,13 @@ class Fmi2Instance(Instance):
         arr = (ctypes.c_int * len(values))(*values)
         self.check("fmi2SetInteger", self._set_int(self._component, vr_array(vrs), len(vrs), arr))
 
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        arr = (ctypes.c_int * len(values))(*(1 if v else 0 for v in values))
+        self.check("fmi2SetBoolean", self._slave._functions["fmi2SetBoolean"](self._component, vr_array(vrs), len(vrs), arr))
+
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        arr = (ctypes.c_char_p * len(values))(*(v.encode("utf-8") for v in values))
+        self.check("fmi2SetString", self._slave._functions["fmi2SetString"](self._component, vr_array(vrs), len(vrs), arr))
 
 
 class Fmi3Instance(Instance):
@@ -377,5 +264,23 @@ class Fmi3Instance(Instance):
             raise FmuCallError(self.name, "fmi3DoStep", 0, t, "the unit asked to terminate the simulation")
 
     def set_integer(self, vrs: list[int], values: list[int]) -> None:
-        self._slave.setInt32(vrs, values)
+        self._call("fmi3SetInt32", lambda: self._slave.setInt32(vrs, values))
+
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        self._call("fmi3SetBoolean", lambda: self._slave.setBoolean(vrs, values))
+
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        self._call("fmi3SetString", lambda: self._slave.setString(vrs, [v.encode("utf-8") for v in values]))
+
+    def _call(self, function: str, call) -> None:
+        try:
+            call()
+        except Exception as exc:  # fmpy raises on a status worse than a warning
+            raise FmuCallError(self.name, function, 3, self.time, self.last_message() or str(exc)) from None
+
+
+def instantiate(fmu: FmuFile, instance_name: str) -> Instance:
+    """A new instance of ``fmu`` named ``instance_name`` (the unit name in messages)."""
+    cls = Fmi2Instance if fmu.fmi_version == "2.0" else Fmi3Instance
+    return cls(fmu, instance_name)
 

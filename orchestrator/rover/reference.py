@@ -19,7 +19,7 @@ from chassis_fmu import dynamics as chassis
 from wheel_fmu import unit as wheel
 
 from .inputs import DriveInputs
-from .results import RunResult
+from ..cosim.results import RunResult
 
 N_CHASSIS = len(chassis.ChassisState._fields)
 N_WHEEL = len(wheel.WheelState._fields)

@@ -18,10 +18,11 @@ from typing import Any
 from chassis_fmu.dynamics import wheel_label
 from wheel_fmu.soil import Soil
 
-from .inputs import DriveInputs, Schedule
-from .master import COUPLINGS, EXTRAPOLATIONS, ParameterChange
-from .rover import Rover
-from .system import PortMapping, SystemSpec, UnitSpec
+from ..rover.inputs import DriveInputs, Schedule
+from ..rover.run import COUPLINGS, EXTRAPOLATIONS
+from ..rover.spec import PortMapping, SystemSpec, UnitSpec
+from ..rover.topology import ParameterChange
+from ..rover.vehicle import Rover
 
 if sys.version_info >= (3, 11):
     import tomllib

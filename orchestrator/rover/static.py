@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .rover import Rover
+from .vehicle import Rover
 
 
 def static_table(wheel_counts: tuple[int, ...] = (4, 6, 8)) -> list[dict[str, float]]:

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from .inputs import DriveInputs, Schedule, uniform
-from .rover import Rover
+from .vehicle import Rover
 
 KMH = 1.0 / 3.6
 

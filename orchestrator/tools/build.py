@@ -34,7 +34,7 @@ from pythonfmu.builder import FmuBuilder
 from fmu_common.ports import BASE_UNITS, Port, variability
 
 PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu")
-_ROOT = Path(__file__).resolve().parent.parent
+_ROOT = Path(__file__).resolve().parents[2]
 _GUID_NAMESPACE = uuid.UUID("5b0c8f5e-8a2a-4f57-9a55-2f0f3c1d7e11")
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
 

@@ -1,5 +1,6 @@
-"""A co-simulation system: which FMU plays each unit, how its variables map onto
-the port contract, and the parameter values each unit gets."""
+"""The rover as a co-simulation: which FMU plays each unit, how its variables map
+onto the port contract of SPEC §5, and the parameter values each unit gets.
+:mod:`.topology` turns it into the engine's system of units and connections."""
 
 from __future__ import annotations
 
@@ -10,12 +11,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from chassis_fmu import ports as chassis_ports
+from driver_fmu import ports as driver_ports
 from fmu_common.ports import BASE_UNITS, Port
 from wheel_fmu import ports as wheel_ports
 
-from .rover import Rover
+from .vehicle import Rover
 
 CHASSIS = "chassis"
+DRIVER = "driver"
+DEFAULT_FMUS = {CHASSIS: "Chassis.fmu", "wheel": "WheelSuspension.fmu", DRIVER: "DriverSchedule.fmu"}
 
 # Ports a unit must offer (directly or through its port map); the rest of the
 # contract is optional: recorded or set when present.
@@ -70,6 +74,7 @@ class SystemSpec:
     rover: Rover
     chassis: UnitSpec = field(default_factory=UnitSpec)
     wheels: tuple[UnitSpec, ...] = ()
+    driver: UnitSpec = field(default_factory=UnitSpec)
     initial_speed: float = 0.0  # [m/s]
     initial_omega: Sequence[float] | None = None  # [rad/s], default r omega = v0
     fmu_dir: Path | None = None  # where the default FMUs are; None: default_fmu_dir()
@@ -85,14 +90,28 @@ class SystemSpec:
         return self.rover.n_wheels
 
     def unit_names(self) -> list[str]:
-        return [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1))]
+        return [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1)), DRIVER]
 
     def unit(self, name: str) -> UnitSpec:
-        return self.chassis if name == CHASSIS else self.wheels[int(name[5:]) - 1]
+        if name == CHASSIS:
+            return self.chassis
+        if name == DRIVER:
+            return self.driver
+        return self.wheels[int(name[5:]) - 1]
+
+    def fmu_path(self, name: str) -> Path:
+        """The FMU playing unit ``name``: its own, or the one ``build-fmus`` writes."""
+        spec = self.unit(name)
+        if spec.fmu is not None:
+            return Path(spec.fmu)
+        kind = name if name in (CHASSIS, DRIVER) else "wheel"
+        return (self.fmu_dir or default_fmu_dir()) / DEFAULT_FMUS[kind]
 
     def contract_parameters(self, name: str) -> dict[str, float]:
         """Parameter values this configuration gives unit ``name``, by contract name."""
         v0 = self.initial_speed
+        if name == DRIVER:
+            return {}
         if name == CHASSIS:
             values = chassis_ports.parameter_values(self.rover.chassis)
             values["vx0"] = v0
@@ -106,8 +125,8 @@ class SystemSpec:
 
 
 def contract_ports(name: str) -> dict[str, Port]:
-    """The contract ports of a unit by name (``chassis`` or ``wheel<i>``)."""
-    table = chassis_ports.PORTS if name == CHASSIS else wheel_ports.PORTS
+    """The contract ports of a unit by name (``chassis``, ``wheel<i>`` or ``driver``)."""
+    table = chassis_ports.PORTS if name == CHASSIS else driver_ports.PORTS if name == DRIVER else wheel_ports.PORTS
     return {p.name: p for p in table}
 
 

@@ -22,7 +22,7 @@ import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from .fmi import FmuError, FmuFile, real_array, vr_array
+from ..fmi import FmuError, FmuFile, instantiate, real_array, vr_array
 from .host import host_environment
 
 PASS, FAIL, SKIP = "pass", "fail", "skip"
@@ -51,8 +51,8 @@ def unit_kind(fmu: FmuFile) -> str | None:
 def contract_checks(fmu: FmuFile) -> Check:
     from chassis_fmu.ports import HUB_OUTPUTS
 
-    from .master import _resolve
-    from .system import REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, PortMapping, contract_ports
+    from ..rover.spec import REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, PortMapping, contract_ports
+    from ..rover.topology import resolve_port
 
     kind = unit_kind(fmu)
     if kind is None:
@@ -74,7 +74,7 @@ def contract_checks(fmu: FmuFile) -> Check:
         wanted += [(p.name, p.causality) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
         wanted += [("terrain_z", "input")]
     for port, causality in wanted:
-        _resolve(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
+        resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
         return Check("port contract", FAIL, f"{len(problems)} problem(s): " + "; ".join(p.split(": ", 1)[-1] for p in problems[:5]))
     return Check("port contract", PASS, f"every {kind} port of SPEC §5, with causality and unit")
@@ -90,7 +90,7 @@ def _child(path: str) -> list[Check]:
     fmi2 = fmu.fmi_version == "2.0"
 
     def started(name: str):
-        inst = fmu.instantiate(name)
+        inst = instantiate(fmu, name)
         inst.setup(0.0, 10.0)
         inst.enter_initialization()
         inst.exit_initialization()

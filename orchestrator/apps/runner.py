@@ -12,16 +12,16 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
-from .build import build_fmus, fmus_up_to_date
-from .figures import plot_run
-from .fmi import FmuError
-from .master import ConfigurationError, CoSimulationError, run_cosimulation
-from .reference import simulate_reference
-from .results import RunResult
+from ..cosim import ConfigurationError, CoSimulationError, RunResult
+from ..fmi import FmuError
+from ..rover.figures import plot_run
+from ..rover.key_figures import key_figures
+from ..rover.reference import simulate_reference
+from ..rover.run import run_cosimulation
+from ..rover.spec import default_fmu_dir
+from ..rover.static import format_static_table, static_table
+from ..tools.build import build_fmus, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
-from .static import format_static_table, static_table
-from .summary import key_figures
-from .system import default_fmu_dir
 
 
 @dataclass

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 
 from chassis_fmu.dynamics import wheel_label  # noqa: E402
 
-from .results import RunResult  # noqa: E402
+from ..cosim.results import RunResult  # noqa: E402
 
 DEG = 180.0 / math.pi
 

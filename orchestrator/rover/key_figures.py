@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .results import RunResult
+from ..cosim.results import RunResult
 
 
 def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:

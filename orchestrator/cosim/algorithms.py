@@ -1,0 +1,391 @@
+"""Coupling algorithms: how the units' values are exchanged at a communication
+point and how the units are stepped over one communication step.
+
+An algorithm compiles the bound system once into index arrays over two
+preallocated buffers: ``y`` holds every output read (connected or recorded),
+``u`` every connected input. Each FMU call then reads or writes a contiguous
+slice of a buffer through a ctypes view, and a connection is one entry of an
+index array (with its linear transformation), so the hot loop does a handful
+of numpy operations per unit and no per-value Python work.
+
+- :class:`GaussSeidel` exchanges in the order of the declared output
+  dependencies and steps each unit before the units its direct-feedthrough
+  outputs feed (:mod:`.ordering`), which can then follow its end-of-step
+  outputs (the trapezoid predictor).
+- :class:`Jacobi` reads every output before setting any input, and every
+  unit steps on extrapolated inputs only.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..fmi import Instance, vr_array
+from . import predictors
+from .binding import BoundConnection, BoundSystem, BoundUnit
+from .ordering import connected_inputs, exchange_rounds, feeds_through, gauss_seidel_order
+
+
+def _is_identity(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(np.all(a == 1.0) and np.all(b == 0.0))
+
+
+def _view(array: np.ndarray, start: int, stop: int) -> ctypes.Array:
+    """A ctypes double array sharing ``array[start:stop]``'s memory."""
+    return (ctypes.c_double * (stop - start)).from_buffer(array, start * array.itemsize)
+
+
+@dataclass
+class _Get:
+    unit: BoundUnit
+    vrs: ctypes.Array
+    start: int
+    stop: int
+    view: ctypes.Array | None = None
+
+
+@dataclass
+class _Set:
+    unit: BoundUnit
+    vrs: ctypes.Array
+    start: int
+    stop: int
+    sources: np.ndarray  # positions in y
+    a: np.ndarray
+    b: np.ndarray
+    identity: bool
+    view: ctypes.Array | None = None
+    target: np.ndarray | None = None  # u[start:stop]
+
+
+@dataclass
+class _Stage:
+    """One unit's part of the step phase."""
+
+    unit: BoundUnit
+    set_inputs: bool  # its predicted inputs differ from the exchanged ones
+    vrs: ctypes.Array | None  # all its connected inputs
+    start: int
+    stop: int
+    ahead: np.ndarray | None  # u positions of its trapezoid inputs
+    ahead_sources: np.ndarray | None
+    ahead_a: np.ndarray | None
+    ahead_b: np.ndarray | None
+    read_ahead: _Get | None  # its connected outputs after its step, into y_ahead
+    view: ctypes.Array | None = None
+
+
+class CouplingAlgorithm:
+    """Exchange and step of a bound system; subclasses give the orders."""
+
+    name = ""
+
+    def __init__(self, bound: BoundSystem, policy: str = "linear") -> None:
+        if policy not in predictors.POLICIES:
+            raise ValueError(f"predictor policy must be one of {', '.join(predictors.POLICIES)}, got {policy!r}")
+        self.bound = bound
+        self.policy = policy
+        self.step_units = self.step_order(bound)
+        rank = {u.name: i for i, u in enumerate(self.step_units)}
+        self.predictors = {
+            id(c): predictors.choose(policy, discrete=c.discrete, source_steps_first=self.can_look_ahead(c, rank), own=c.connection.predictor)
+            for c in bound.connections
+        }
+        for c in bound.connections:
+            if self.predictors[id(c)].looks_ahead and not self.can_look_ahead(c, rank):
+                raise ValueError(f"connection {c.label}: the trapezoid predictor needs {c.source.name} to step before {c.target.name} ({self.name})")
+        self._layout(bound)
+        self.has_previous = False
+        self.recorded_now = False
+
+    # --- orders, per algorithm -------------------------------------------
+    def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
+        raise NotImplementedError
+
+    def rounds(self, bound: BoundSystem) -> tuple[dict[tuple[str, str], int], dict[tuple[str, str], int]]:
+        raise NotImplementedError
+
+    def can_look_ahead(self, c: BoundConnection, rank: dict[str, int]) -> bool:
+        return False
+
+    # --- compiling ---------------------------------------------------------
+    def _layout(self, bound: BoundSystem) -> None:
+        read_round, write_round = self.rounds(bound)
+        inputs_of = connected_inputs(bound.connections)
+        by_target = {(c.target.name, c.target_variable.name): c for c in bound.connections}
+        recorded: dict[str, list] = {}
+        for s in bound.signals:
+            recorded.setdefault(s.unit.name, []).append(s)
+        self.y_pos: dict[tuple[str, str], int] = {}
+        self.u_pos: dict[tuple[str, str], int] = {}
+        self._gets: list[tuple[int, _Get]] = []  # (round, op): connected outputs
+        self._early: dict[int, _Get] = {}  # id of a unit's last connected get -> the same get with the recorded outputs ready then
+        self._record_gets: list[_Get] = []  # per unit: every output it reads only for recording
+        self._late: list[_Get] = []  # per unit: recorded outputs not ready at its last connected get
+        self._sets: list[tuple[int, _Set]] = []
+        self.connected_names: list[tuple[str, str]] = []
+        n_y = 0
+
+        def vrs(unit: BoundUnit, names: list[str]) -> ctypes.Array:
+            return vr_array([unit.variable(n).value_reference for n in names])
+
+        for unit in bound.units:  # outputs into y: connected by round, then the recorded ones
+            groups: dict[int, list[str]] = {}
+            for key in sorted((k for k in read_round if k[0] == unit.name), key=lambda k: (read_round[k], unit.variable(k[1]).value_reference)):
+                groups.setdefault(read_round[key], []).append(key[1])
+            last_get = None
+            for r, names in sorted(groups.items()):
+                start = n_y
+                for name in names:
+                    self.y_pos[(unit.name, name)] = n_y
+                    self.connected_names.append((unit.name, name))
+                    n_y += 1
+                last_get = _Get(unit, vrs(unit, names), start, n_y)
+                self._gets.append((r, last_get))
+            last_round = max(groups) if groups else -1
+            extra = [s.variable.name for s in recorded.get(unit.name, [])
+                     if (unit.name, s.variable.name) not in self.y_pos and (unit.name, s.variable.name) not in by_target]
+            extra = list(dict.fromkeys(extra))
+
+            def ready(name: str, unit=unit, last_round=last_round) -> bool:
+                # readable with the unit's last connected get: every connected input it depends on is set by then
+                var = unit.variable(name)
+                return var.causality == "output" and all(
+                    write_round[(unit.name, i)] < last_round for i in inputs_of.get(unit.name, ()) if feeds_through(var, i))
+
+            early = [n for n in extra if last_get is not None and ready(n)]
+            late = [n for n in extra if n not in early]
+            start = n_y
+            for name in early + late:
+                self.y_pos[(unit.name, name)] = n_y
+                n_y += 1
+            if early:
+                self._early[id(last_get)] = _Get(unit, vrs(unit, [*self._names_of(last_get), *early]), last_get.start, start + len(early))
+            if extra:
+                self._record_gets.append(_Get(unit, vrs(unit, early + late), start, n_y))
+            if late:
+                self._late.append(_Get(unit, vrs(unit, late), start + len(early), n_y))
+        n_u = 0
+        for unit in bound.units:  # connected inputs into u, by round
+            groups = {}
+            for key in sorted((k for k in write_round if k[0] == unit.name), key=lambda k: (write_round[k], unit.variable(k[1]).value_reference)):
+                groups.setdefault(write_round[key], []).append(key[1])
+            for r, names in sorted(groups.items()):
+                start = n_u
+                for name in names:
+                    self.u_pos[(unit.name, name)] = n_u
+                    n_u += 1
+                conns = [by_target[(unit.name, n)] for n in names]
+                a = np.array([c.a for c in conns])
+                b = np.array([c.b for c in conns])
+                sources = np.array([self.y_pos[(c.source.name, c.source_variable.name)] for c in conns], dtype=np.intp)
+                self._sets.append((r, _Set(unit, vrs(unit, names), start, n_u, sources, a, b, _is_identity(a, b))))
+        self.y = np.zeros(n_y)
+        self.y_ahead = np.zeros(n_y)
+        self.u = np.zeros(n_u)
+        self.u_prev = np.zeros(n_u)
+        self.p = np.zeros(n_u)
+        self._tmp = np.zeros(n_u)
+        self.ahead_prev = np.zeros(n_u)
+        self.connected_positions = np.array([self.y_pos[k] for k in self.connected_names], dtype=np.intp)
+
+        self.gains = np.zeros(n_u)
+        discrete = []
+        for c in bound.connections:
+            k = self.u_pos[(c.target.name, c.target_variable.name)]
+            self.gains[k] = self.predictors[id(c)].gain
+            if c.discrete:
+                discrete.append(k)
+        self.extrapolates = bool(np.any(self.gains != 0.0))
+        self.discrete_positions = np.array(sorted(discrete), dtype=np.intp)
+
+        # signals: where each recorded value sits, and its conversion
+        self.signal_names = [s.name for s in bound.signals]
+        in_u = [s.is_input and (s.unit.name, s.variable.name) in self.u_pos for s in bound.signals]
+        self._sig_from_u = np.array(in_u, dtype=bool)
+        self._sig_index = np.array([(self.u_pos if from_u else self.y_pos)[(s.unit.name, s.variable.name)]
+                                    for s, from_u in zip(bound.signals, in_u)], dtype=np.intp)
+        self._sig_a = np.array([s.a for s in bound.signals])
+        self._sig_b = np.array([s.b for s in bound.signals])
+        self._sig_identity = _is_identity(self._sig_a, self._sig_b)
+        self.row = np.zeros(len(bound.signals))
+
+        # the step phase, in stepping order
+        looked_at = {c.source.name for c in bound.connections if self.predictors[id(c)].looks_ahead}
+        self._stages: list[_Stage] = []
+        for unit in self.step_units:
+            keys = sorted((k for k in self.u_pos if k[0] == unit.name), key=self.u_pos.get)
+            start, stop = (self.u_pos[keys[0]], self.u_pos[keys[-1]] + 1) if keys else (0, 0)
+            ahead = [by_target[k] for k in keys if self.predictors[id(by_target[k])].looks_ahead]
+            read_ahead = None
+            if unit.name in looked_at:
+                gets = [op for _, op in self._gets if op.unit is unit]
+                read_ahead = _Get(unit, vrs(unit, [n for op in gets for n in self._names_of(op)]), gets[0].start, gets[-1].stop)
+            self._stages.append(_Stage(
+                unit, bool(keys) and (bool(np.any(self.gains[start:stop] != 0.0)) or bool(ahead)),
+                vrs(unit, [k[1] for k in keys]) if keys else None, start, stop,
+                np.array([self.u_pos[(unit.name, c.target_variable.name)] for c in ahead], dtype=np.intp) if ahead else None,
+                np.array([self.y_pos[(c.source.name, c.source_variable.name)] for c in ahead], dtype=np.intp) if ahead else None,
+                np.array([c.a for c in ahead]) if ahead else None,
+                np.array([c.b for c in ahead]) if ahead else None,
+                read_ahead,
+            ))
+
+    def _names_of(self, op: _Get) -> list[str]:
+        by_vr = {v.value_reference: v.name for v in op.unit.fmu.variables.values() if v.causality in ("output", "input")}
+        return [by_vr[vr] for vr in op.vrs]
+
+    def attach(self, instances: dict[str, Instance]) -> None:
+        """Bind the compiled operations to the units' instances."""
+        self.instances = instances
+        for op in [op for _, op in self._gets] + list(self._early.values()) + self._record_gets + self._late:
+            op.view = _view(self.y, op.start, op.stop)
+        for _, op in self._sets:
+            op.view = _view(self.u, op.start, op.stop)
+            op.target = self.u[op.start:op.stop]
+        for stage in self._stages:
+            if stage.vrs is not None:
+                stage.view = _view(self.p, stage.start, stage.stop)
+            if stage.read_ahead is not None:
+                stage.read_ahead.view = _view(self.y_ahead, stage.read_ahead.start, stage.read_ahead.stop)
+        coupling: list = []
+        recording: list = []
+        for r in sorted({r for r, _ in self._gets} | {r for r, _ in self._sets}):
+            for op in (op for rr, op in self._gets if rr == r):
+                coupling.append((0, instances[op.unit.name], op.vrs, op.view, None))
+                early = self._early.get(id(op), op)
+                recording.append((0, instances[op.unit.name], early.vrs, early.view, None))
+            for op in (op for rr, op in self._sets if rr == r):
+                coupling.append((1, instances[op.unit.name], op.vrs, op.view, op))
+                recording.append(coupling[-1])
+        recording += [(0, instances[op.unit.name], op.vrs, op.view, None) for op in self._late]
+        self._coupling_plan = coupling
+        self._recording_plan = recording
+        self._lazy_reads = [(instances[op.unit.name], op.vrs, op.view) for op in self._record_gets]
+        self._stage_instances = [instances[s.unit.name] for s in self._stages]
+
+    # --- the hot loop ------------------------------------------------------
+    def exchange(self, recording: bool) -> None:
+        """Read outputs and set inputs at the current communication point."""
+        y = self.y
+        for kind, inst, vrs, view, op in (self._recording_plan if recording else self._coupling_plan):
+            if kind == 0:
+                inst.get_real(vrs, view)
+            else:
+                if op.identity:
+                    np.take(y, op.sources, out=op.target)
+                else:
+                    np.take(y, op.sources, out=op.target)
+                    op.target *= op.a
+                    op.target += op.b
+                inst.set_real(vrs, view)
+        self.recorded_now = recording
+
+    def step(self, t: float, h: float) -> None:
+        """Step every unit from ``t`` to ``t + h`` on its predicted inputs."""
+        u, p = self.u, self.p
+        if self.extrapolates and self.has_previous:
+            tmp = self._tmp
+            np.subtract(u, self.u_prev, out=tmp)
+            tmp *= self.gains
+            np.add(u, tmp, out=p)
+        else:
+            np.copyto(p, u)
+        smooth = self.has_previous and bool(np.array_equal(u[self.discrete_positions], self.u_prev[self.discrete_positions]))
+        for stage, inst in zip(self._stages, self._stage_instances):
+            if stage.ahead is not None:
+                ahead = self.y_ahead[stage.ahead_sources] * stage.ahead_a + stage.ahead_b
+                now = u[stage.ahead]
+                if smooth:
+                    held = now + ahead
+                    held += now - self.ahead_prev[stage.ahead]
+                    held *= 0.5
+                else:
+                    held = (now + ahead) * 0.5
+                p[stage.ahead] = held
+                self.ahead_prev[stage.ahead] = ahead
+            if stage.set_inputs:
+                inst.set_real(stage.vrs, stage.view)
+            inst.do_step(t, h)
+            if stage.read_ahead is not None:
+                inst.get_real(stage.read_ahead.vrs, stage.read_ahead.view)
+        np.copyto(self.u_prev, u)
+        self.has_previous = True
+
+    def signals(self) -> np.ndarray:
+        """The recorded signals at the current communication point (read now if the exchange did not)."""
+        if not self.recorded_now:
+            for inst, vrs, view in self._lazy_reads:
+                inst.get_real(vrs, view)
+            self.recorded_now = True
+        row = self.row
+        from_u = self._sig_from_u
+        row[~from_u] = self.y[self._sig_index[~from_u]]
+        if from_u.any():
+            row[from_u] = self.u[self._sig_index[from_u]]
+        if not self._sig_identity:
+            row *= self._sig_a
+            row += self._sig_b
+        return row
+
+    # --- overrides and state ----------------------------------------------
+    def override(self, unit: str, variable: str, value: float | None) -> bool:
+        """Hold a connected input at ``value`` (None: back to its connection); False if it is not connected."""
+        key = (unit, variable)
+        if key not in self.u_pos:
+            return False
+        k = self.u_pos[key]
+        for _, op in self._sets:
+            if op.start <= k < op.stop:
+                c = next(c for c in self.bound.connections if (c.target.name, c.target_variable.name) == key)
+                op.a[k - op.start], op.b[k - op.start] = (c.a, c.b) if value is None else (0.0, float(value))
+                op.identity = _is_identity(op.a, op.b)
+        for stage in self._stages:
+            if stage.ahead is not None and k in stage.ahead:
+                j = int(np.flatnonzero(stage.ahead == k)[0])
+                c = next(c for c in self.bound.connections if (c.target.name, c.target_variable.name) == key)
+                stage.ahead_a[j], stage.ahead_b[j] = (c.a, c.b) if value is None else (0.0, float(value))
+        return True
+
+    def state(self) -> dict:
+        return {
+            "y": self.y.copy(), "y_ahead": self.y_ahead.copy(), "u": self.u.copy(), "u_prev": self.u_prev.copy(),
+            "ahead_prev": self.ahead_prev.copy(), "has_previous": self.has_previous,
+        }
+
+    def restore(self, state: dict) -> None:
+        for name in ("y", "y_ahead", "u", "u_prev", "ahead_prev"):
+            np.copyto(getattr(self, name), state[name])
+        self.has_previous = state["has_previous"]
+        self.recorded_now = False
+
+
+class GaussSeidel(CouplingAlgorithm):
+    name = "gauss-seidel"
+
+    def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
+        return gauss_seidel_order(bound.units, bound.connections)
+
+    def rounds(self, bound: BoundSystem):
+        return exchange_rounds(bound.units, bound.connections)
+
+    def can_look_ahead(self, c: BoundConnection, rank: dict[str, int]) -> bool:
+        return not c.discrete and rank[c.source.name] < rank[c.target.name]
+
+
+class Jacobi(CouplingAlgorithm):
+    name = "jacobi"
+
+    def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
+        return list(bound.units)
+
+    def rounds(self, bound: BoundSystem):
+        read = {(c.source.name, c.source_variable.name): 0 for c in bound.connections}
+        written = {(c.target.name, c.target_variable.name): 0 for c in bound.connections}
+        return read, written
+
+
+ALGORITHMS = {cls.name: cls for cls in (GaussSeidel, Jacobi)}

@@ -1,0 +1,253 @@
+"""Pre-flight binding: a :class:`~.system.System` resolved against its FMUs.
+
+Every problem is collected before anything runs and raised at once as a
+:class:`~.system.ConfigurationError`, one line each naming the unit, the
+variable and what was expected: FMUs that do not load, connections to
+missing variables or of the wrong causality, type or unit, inputs fed twice,
+parameters that do not exist or have the wrong type, algebraic loops.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..fmi import FmuError, FmuFile, Variable
+from .ordering import algebraic_loops
+from .system import ConfigurationError, Connection, ParameterValue, System
+
+_PARAMETER_CAUSALITIES = ("parameter",)
+
+
+@dataclass
+class BoundUnit:
+    """A unit's FMU with its parameters resolved; ``index`` is its place in the system."""
+
+    name: str
+    index: int
+    fmu: FmuFile
+    parameters: list[tuple[Variable, ParameterValue]]
+
+    def variable(self, name: str) -> Variable:
+        return self.fmu.variables[name]
+
+
+@dataclass(frozen=True)
+class BoundConnection:
+    """A connection with both ends resolved: raw target value = ``a`` * raw source value + ``b``."""
+
+    connection: Connection
+    source: BoundUnit
+    source_variable: Variable
+    target: BoundUnit
+    target_variable: Variable
+    a: float
+    b: float
+
+    @property
+    def label(self) -> str:
+        return self.connection.label
+
+    @property
+    def discrete(self) -> bool:
+        """Whether the source changes only at communication points (FMI variability 'discrete' or less)."""
+        return self.source_variable.variability in ("discrete", "fixed", "tunable", "constant")
+
+
+@dataclass(frozen=True)
+class BoundSignal:
+    """A recorded signal: value = ``a`` * raw value of ``variable`` + ``b``."""
+
+    name: str
+    unit: BoundUnit
+    variable: Variable
+    a: float
+    b: float
+
+    @property
+    def is_input(self) -> bool:
+        return self.variable.causality == "input"
+
+
+@dataclass
+class BoundSystem:
+    system: System
+    units: list[BoundUnit]
+    connections: list[BoundConnection]
+    signals: list[BoundSignal]
+    files: dict[Path, FmuFile] = field(default_factory=dict)  # opened by the binding, closed by close()
+
+    def unit(self, name: str) -> BoundUnit:
+        for u in self.units:
+            if u.name == name:
+                return u
+        raise KeyError(name)
+
+    def close(self) -> None:
+        """Remove the extracted FMUs this binding opened."""
+        for f in self.files.values():
+            f.close()
+
+
+def _open_missing(system: System, files: Mapping[Path, FmuFile], problems: list[str]) -> dict[Path, FmuFile]:
+    """Open each FMU of ``system`` not in ``files`` once; a file that fails is one problem, named by its first unit."""
+    opened: dict[Path, FmuFile] = {}
+    failed: set[Path] = set()
+    for unit in system.units:
+        key = Path(unit.fmu).resolve()
+        if key in files or key in opened or key in failed:
+            continue
+        try:
+            opened[key] = FmuFile(key)
+        except FmuError as exc:
+            problems.append(f"{unit.name}: {exc}")
+            failed.add(key)
+    return opened
+
+
+def _convert(source: Variable, target: Variable, c: Connection) -> tuple[float, float]:
+    if not c.unit_conversion:
+        return c.factor, c.offset
+    # a variable without a unit definition has factor 1 and offset 0: taken as SI
+    return c.factor * source.factor / target.factor, (c.factor * source.offset + c.offset - target.offset) / target.factor
+
+
+def _units_compatible(a: Variable, b: Variable) -> bool:
+    if a.base_exponents is None or b.base_exponents is None:
+        return True  # a variable without a (defined) unit is taken as it is
+    return tuple(sorted(a.base_exponents)) == tuple(sorted(b.base_exponents))
+
+
+def _check_value(unit: str, var: Variable, value: object) -> str | None:
+    kind = var.kind
+    if kind == "Real":
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
+        return None if ok else f"{unit}: parameter {var.name!r} must be a finite number, got {value!r}"
+    if kind == "Integer":
+        ok = isinstance(value, int) and not isinstance(value, bool) or isinstance(value, float) and value.is_integer()
+        return None if ok else f"{unit}: parameter {var.name!r} must be an integer, got {value!r}"
+    if kind == "Boolean":
+        return None if isinstance(value, bool) else f"{unit}: parameter {var.name!r} must be true or false, got {value!r}"
+    return None if isinstance(value, str) else f"{unit}: parameter {var.name!r} must be a string, got {value!r}"
+
+
+def bind(system: System, files: dict[Path, FmuFile] | None = None) -> BoundSystem:
+    """Resolve ``system``; raise :class:`ConfigurationError` listing every problem.
+
+    ``files`` are FMUs opened already (by path), shared with the caller, who
+    then closes them; any other FMU is opened here and closed by
+    :meth:`BoundSystem.close`.
+    """
+    problems: list[str] = []
+    names = [u.name for u in system.units]
+    for name in sorted({n for n in names if names.count(n) > 1}):
+        problems.append(f"{name}: two units have this name")
+    given = dict(files or {})
+    opened = _open_missing(system, given, problems)
+    try:
+        bound = _bind(system, {**given, **opened}, problems)
+    except BaseException:
+        for f in opened.values():
+            f.close()
+        raise
+    if bound is None:
+        for f in opened.values():
+            f.close()
+        raise ConfigurationError(problems)
+    bound.files = opened  # the ones this binding closes
+    return bound
+
+
+def _bind(system: System, files: dict[Path, FmuFile], problems: list[str]) -> BoundSystem | None:
+    units: dict[str, BoundUnit] = {}
+    for index, unit in enumerate(system.units):
+        fmu = files.get(Path(unit.fmu).resolve())
+        if fmu is None:
+            if not any(p.startswith(f"{unit.name}:") for p in problems):
+                problems.append(f"{unit.name}: {unit.fmu}: cannot be used (see above)")
+            continue
+        units[unit.name] = BoundUnit(unit.name, index, fmu, [])
+
+    connected_inputs: dict[tuple[str, str], str] = {}
+    for c in system.connections:
+        for unit_name, _ in (c.source, c.target):
+            if unit_name not in units and unit_name not in [u.name for u in system.units]:
+                problems.append(f"connection {c.label}: no unit {unit_name!r}")
+        key = c.target
+        if key in connected_inputs:
+            problems.append(f"{key[0]}.{key[1]} is fed by two connections: {connected_inputs[key]} and {c.label}")
+        connected_inputs[key] = c.label
+
+    connections: list[BoundConnection] = []
+    for c in system.connections:
+        ends = []
+        for (unit_name, var_name), causality in ((c.source, "output"), (c.target, "input")):
+            unit = units.get(unit_name)
+            if unit is None:
+                ends.append(None)
+                continue
+            var = unit.fmu.variables.get(var_name)
+            if var is None:
+                problems.append(f"connection {c.label}: {unit_name} ({unit.fmu.path.name}) has no variable {var_name!r}")
+            elif var.causality != causality:
+                problems.append(f"connection {c.label}: {unit_name}.{var_name} is an {var.causality}, expected an {causality}")
+                var = None
+            elif not var.is_real:
+                problems.append(f"connection {c.label}: {unit_name}.{var_name} is of type {var.type}, expected a real")
+                var = None
+            ends.append((unit, var) if var is not None else None)
+        if None in ends:
+            continue
+        (src, src_var), (dst, dst_var) = ends
+        if not _units_compatible(src_var, dst_var):
+            problems.append(
+                f"connection {c.label}: unit {src_var.unit!r} of {src.name}.{src_var.name} is incompatible with {dst_var.unit!r} of {dst.name}.{dst_var.name}"
+            )
+            continue
+        a, b = _convert(src_var, dst_var, c)
+        connections.append(BoundConnection(c, src, src_var, dst, dst_var, a, b))
+
+    for unit in system.units:
+        bu = units.get(unit.name)
+        if bu is None:
+            continue
+        for var_name, value in unit.parameters.items():
+            var = bu.fmu.variables.get(var_name)
+            if var is None:
+                problems.append(f"{unit.name} ({bu.fmu.path.name}): no parameter {var_name!r}")
+                continue
+            settable = var.causality in _PARAMETER_CAUSALITIES or (var.causality == "input" and (unit.name, var_name) not in connected_inputs)
+            if not settable:
+                problems.append(f"{unit.name} ({bu.fmu.path.name}): {var_name!r} is an {var.causality}, not a parameter")
+                continue
+            problem = _check_value(unit.name, var, value)
+            if problem:
+                problems.append(problem)
+            else:
+                bu.parameters.append((var, int(value) if var.kind == "Integer" else value))
+
+    signals = []
+    if system.signals is None:
+        for u in units.values():
+            for var in u.fmu.variables.values():
+                if var.causality == "output" and var.is_real:
+                    signals.append(BoundSignal(f"{u.name}.{var.name}", u, var, var.factor, var.offset))
+    else:
+        for s in system.signals:
+            u = units.get(s.unit)
+            var = u.fmu.variables.get(s.variable) if u is not None else None
+            if u is None:
+                problems.append(f"signal {s.name}: no unit {s.unit!r}")
+            elif var is None or var.causality not in ("output", "input") or not var.is_real:
+                problems.append(f"signal {s.name}: {s.unit} ({u.fmu.path.name}) has no real output or input {s.variable!r}")
+            else:
+                signals.append(BoundSignal(s.name, u, var, s.factor * var.factor, s.factor * var.offset + s.offset))
+
+    for loop in algebraic_loops(connections):
+        problems.append("algebraic loop of direct-feedthrough outputs: " + " -> ".join(loop))
+    if problems:
+        return None
+    ordered = [units[u.name] for u in system.units if u.name in units]
+    return BoundSystem(system, ordered, connections, signals, files)

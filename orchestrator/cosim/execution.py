@@ -1,0 +1,238 @@
+"""The execution of a co-simulation: life cycle, time, values and whole-system state.
+
+    execution = Execution(system, observers=[...], manipulators=[...])
+    execution.initialize()            # instantiate, parameters, initial exchange at t0
+    execution.step_until(10.0, 0.005) # or execution.step(h) as often as wanted
+    execution.value("chassis", "X")
+    execution.terminate()
+
+Each step is a dozen lines: the algorithm steps every unit from t to t + h,
+the manipulators act at t + h, the algorithm exchanges the values at t + h
+(reading the outputs the observers want), the observers see the result. The
+time is t0 + k h on a grid of equal steps, never a running sum.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from ..fmi import FmuCallError, FmuFile, Instance, instantiate, real_array, vr_array
+from .algorithms import ALGORITHMS, CouplingAlgorithm
+from .binding import BoundSystem, bind
+from .system import ConfigurationError, System
+
+
+class Observer(Protocol):
+    def wants(self, t: float) -> bool:
+        """Whether this observer will look at the recorded signals at ``t`` (asked before the exchange)."""
+
+    def observe(self, execution: Execution, t: float) -> None:
+        """Called after each exchange, at time ``t``."""
+
+
+class Manipulator(Protocol):
+    def check(self, bound: BoundSystem) -> list[str]:
+        """Problems with this manipulator in ``bound`` (checked before the first step)."""
+
+    def apply(self, execution: Execution, t: float) -> None:
+        """Called before each exchange at time ``t``."""
+
+
+@dataclass
+class ExecutionState:
+    """A snapshot of the whole system: every unit's FMU state and the master's own."""
+
+    time: float
+    grid: tuple[float, float, int]
+    units: dict[str, object]
+    algorithm: dict
+    manipulators: list = field(default_factory=list)
+
+
+class Execution:
+    """A system being co-simulated; see the module docstring for the life cycle.
+
+    Every configuration problem (the system's and the manipulators') raises
+    :class:`ConfigurationError` here, before anything is instantiated.
+    ``files`` are FMUs opened by the caller (by resolved path), who keeps
+    ownership of them.
+    """
+
+    def __init__(
+        self,
+        system: System,
+        *,
+        algorithm: str = "gauss-seidel",
+        predictor: str = "linear",
+        start_time: float = 0.0,
+        stop_time: float | None = None,
+        observers: Sequence[Observer] = (),
+        manipulators: Sequence[Manipulator] = (),
+        files: dict[Path, FmuFile] | None = None,
+    ) -> None:
+        if algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
+        self.bound = bind(system, files)
+        try:
+            problems = [p for m in manipulators for p in m.check(self.bound)]
+            if problems:
+                raise ConfigurationError(problems)
+            self.algorithm: CouplingAlgorithm = ALGORITHMS[algorithm](self.bound, predictor)
+        except BaseException:
+            self.bound.close()
+            raise
+        self.observers = list(observers)
+        self.manipulators = list(manipulators)
+        self.start_time = float(start_time)
+        self.stop_time = stop_time
+        self.time = self.start_time
+        self._grid = (self.start_time, 0.0, 0)  # origin, step, steps taken on it
+        self.steps = 0
+        self.instances: dict[str, Instance] = {}
+        self.status = "created"
+
+    # --- life cycle --------------------------------------------------------
+    def initialize(self) -> None:
+        """Instantiate every unit, set its parameters, and exchange at the start time (in and after initialization mode)."""
+        if self.status != "created":
+            raise RuntimeError(f"initialize() on an execution that is {self.status}")
+        self.status = "initializing"
+        for unit in self.bound.units:
+            inst = instantiate(unit.fmu, unit.name)
+            self.instances[unit.name] = inst
+            inst.setup(self.start_time, self.stop_time if self.stop_time is not None else math.inf)
+            _set_parameters(inst, unit.parameters)
+        self.algorithm.attach(self.instances)
+        for inst in self.instances.values():
+            inst.enter_initialization()
+        self.algorithm.exchange(recording=False)
+        for inst in self.instances.values():
+            inst.exit_initialization()
+        self._communicate(self.start_time)
+        self.status = "initialized"
+
+    def step(self, h: float) -> None:
+        """One communication step of length ``h`` [s] from the current time."""
+        origin, grid_step, k = self._grid
+        if h != grid_step:
+            origin, grid_step, k = self.time, h, 0
+        t_next = origin + (k + 1) * grid_step
+        self.algorithm.step(self.time, h)
+        self._grid = (origin, grid_step, k + 1)
+        self.steps += 1
+        self._communicate(t_next)
+
+    def step_until(self, t_end: float, h: float) -> None:
+        """Steps of ``h`` until ``t_end`` (a whole number of steps from now)."""
+        n = round((t_end - self.time) / h)
+        if n < 0 or abs(self.time + n * h - t_end) > 1e-9 * max(1.0, abs(t_end)):
+            raise ValueError(f"{t_end - self.time} s from t = {self.time} s is not a whole number of steps of {h} s")
+        for _ in range(n):
+            self.step(h)
+
+    def _communicate(self, t: float) -> None:
+        self.time = t
+        for m in self.manipulators:
+            m.apply(self, t)
+        recording = any(o.wants(t) for o in self.observers)
+        self.algorithm.exchange(recording)
+        for o in self.observers:
+            o.observe(self, t)
+
+    def terminate(self) -> None:
+        """Terminate and free every instance (also after a failure) and remove the extracted FMUs."""
+        for inst in self.instances.values():
+            try:
+                inst.terminate_and_free()
+            except Exception:  # a unit that failed may refuse to terminate; it is freed all the same
+                pass
+        self.bound.close()
+        self.status = "terminated"
+
+    def __enter__(self) -> Execution:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.status != "terminated":
+            self.terminate()
+
+    # --- values ------------------------------------------------------------
+    @property
+    def signal_names(self) -> list[str]:
+        return self.algorithm.signal_names
+
+    def signals(self) -> np.ndarray:
+        """The recorded signals at the current time (a view, overwritten by the next exchange)."""
+        return self.algorithm.signals()
+
+    def value(self, unit: str, variable: str) -> float:
+        """The current value of an output or input of ``unit`` (raw, in the FMU's unit)."""
+        key = (unit, variable)
+        alg = self.algorithm
+        if key in alg.u_pos:
+            return float(alg.u[alg.u_pos[key]])
+        if key in alg.y_pos and (alg.recorded_now or key in alg.connected_names):
+            return float(alg.y[alg.y_pos[key]])
+        var = self.bound.unit(unit).fmu.variables[variable]
+        values = real_array([0.0])
+        self.instances[unit].get_real(vr_array([var.value_reference]), values)
+        return values[0]
+
+    def set_parameter(self, unit: str, variable: str, value: float | int | bool | str) -> None:
+        """Set a parameter (tunable ones during the run) of ``unit``."""
+        var = self.bound.unit(unit).fmu.variables[variable]
+        _set_parameters(self.instances[unit], [(var, value)])
+
+    def override_input(self, unit: str, variable: str, value: float | None) -> None:
+        """Hold an input of ``unit`` at ``value`` (raw) from the next exchange on; None releases it."""
+        if not self.algorithm.override(unit, variable, value):
+            var = self.bound.unit(unit).fmu.variables[variable]
+            if value is not None:
+                self.instances[unit].set_real(vr_array([var.value_reference]), real_array([float(value)]))
+
+    # --- whole-system state ------------------------------------------------
+    def save_state(self) -> ExecutionState:
+        """Every unit's FMU state and the master's; raises naming a unit that cannot save its state."""
+        for unit in self.bound.units:
+            if not unit.fmu.model_description.coSimulation.canGetAndSetFMUstate:
+                raise FmuCallError(unit.name, "GetFMUstate", 3, self.time, "the unit cannot save its state (canGetAndSetFMUstate is false)")
+        states = {name: inst.get_state() for name, inst in self.instances.items()}
+        return ExecutionState(self.time, self._grid, states, self.algorithm.state(), [_manipulator_state(m) for m in self.manipulators])
+
+    def restore_state(self, state: ExecutionState) -> None:
+        """Go back to ``state`` (taken from this execution)."""
+        for name, inst in self.instances.items():
+            inst.set_state(state.units[name], state.time)
+        self.algorithm.restore(state.algorithm)
+        for m, s in zip(self.manipulators, state.manipulators):
+            if s is not None:
+                m.restore(self, s)
+        self.time, self._grid = state.time, state.grid
+
+    def free_state(self, state: ExecutionState) -> None:
+        for name, inst in self.instances.items():
+            inst.free_state(state.units[name])
+
+
+def _manipulator_state(m: Manipulator):
+    return m.state() if hasattr(m, "state") else None
+
+
+def _set_parameters(inst: Instance, parameters) -> None:
+    groups: dict[str, list] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
+    for var, value in parameters:
+        groups[var.kind].append((var.value_reference, value))
+    if groups["Real"]:
+        inst.set_real(vr_array([r for r, _ in groups["Real"]]), real_array([float(v) for _, v in groups["Real"]]))
+    if groups["Integer"]:
+        inst.set_integer([r for r, _ in groups["Integer"]], [int(v) for _, v in groups["Integer"]])
+    if groups["Boolean"]:
+        inst.set_boolean([r for r, _ in groups["Boolean"]], [bool(v) for _, v in groups["Boolean"]])
+    if groups["String"]:
+        inst.set_string([r for r, _ in groups["String"]], [str(v) for _, v in groups["String"]])

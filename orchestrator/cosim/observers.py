@@ -1,0 +1,176 @@
+"""Observers of an execution: recorders (in memory, streamed CSV), signal guards, progress.
+
+An observer is asked before each exchange whether it wants the recorded
+signals then (so the exchange reads them in the same FMU calls) and sees the
+execution after it. The CSV is written as the run goes: rows are buffered
+and flushed at least every ``flush_interval`` seconds of wall time, so a run
+that dies keeps what it computed; values are written with 17 significant
+digits, so the file holds the exact doubles.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+import time as wallclock
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .results import RunResult
+
+
+class CsvRecorder:
+    """``time`` first, then one column per signal."""
+
+    def __init__(self, path: str | Path, names: Sequence[str], *, flush_interval: float = 1.0) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.open("w", newline="")
+        self._file.write(",".join(["time", *names]) + "\n")
+        self._buffer: list[str] = []
+        self._flush_interval = flush_interval
+        self._last_flush = wallclock.monotonic()
+
+    def write(self, t: float, values: Sequence[float]) -> None:
+        self._buffer.append(",".join(map(repr, (t, *values))))
+        if len(self._buffer) >= 256:
+            now = wallclock.monotonic()
+            if now - self._last_flush >= self._flush_interval:
+                self.flush()
+                self._last_flush = now
+
+    def flush(self) -> None:
+        if self._buffer:
+            self._file.write("\n".join(self._buffer) + "\n")
+            self._buffer.clear()
+        self._file.flush()
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self.flush()
+            self._file.close()
+
+
+class Recorder:
+    """Records the execution's signals at every multiple of ``interval`` [s] from ``start_time``
+    (every exchange when None), in memory and/or streamed to ``csv_path``.
+
+    :meth:`finish` records the final time too, so a run's last state is always kept.
+    """
+
+    def __init__(
+        self, names: Sequence[str], *, interval: float | None = None, start_time: float = 0.0,
+        csv_path: str | Path | None = None, keep_in_memory: bool = True, select: Sequence[str] | None = None,
+    ) -> None:
+        self.keep = list(range(len(names))) if select is None else [j for j, n in enumerate(names) if any(fnmatch.fnmatchcase(n, p) for p in select)]
+        self.names = [names[j] for j in self.keep]
+        self._take = None if select is None else np.array(self.keep, dtype=np.intp)
+        self.interval = interval
+        self.start_time = start_time
+        self.keep_in_memory = keep_in_memory
+        self.csv = CsvRecorder(csv_path, self.names) if csv_path is not None else None
+        self.times: list[float] = []
+        self.rows: list[np.ndarray] = []
+        self.last_time: float | None = None
+
+    def wants(self, t: float) -> bool:
+        if self.interval is None:
+            return True
+        x = (t - self.start_time) / self.interval
+        return abs(x - round(x)) < 1e-9
+
+    def observe(self, execution, t: float) -> None:
+        if self.wants(t):
+            self.record(execution, t)
+
+    def record(self, execution, t: float) -> None:
+        row = execution.signals()
+        values = row if self._take is None else row[self._take]
+        if not math.isfinite(float(values.sum())):
+            bad = next(n for n, v in zip(self.names, values.tolist()) if not math.isfinite(v))
+            unit, _, variable = bad.partition(".")
+            raise SignalError(unit, variable, float(values[self.names.index(bad)]), t)
+        if self.keep_in_memory:
+            self.times.append(t)
+            self.rows.append(values.copy())
+        if self.csv is not None:
+            self.csv.write(t, values.tolist())
+        self.last_time = t
+
+    def finish(self, execution) -> None:
+        """Record the current time if it was not, and close the CSV."""
+        if self.last_time != execution.time and execution.status == "initialized":
+            self.record(execution, execution.time)
+        self.close()
+
+    def close(self) -> None:
+        if self.csv is not None:
+            self.csv.close()
+
+    def result(self, metadata: dict | None = None) -> RunResult:
+        data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.names))
+        return RunResult(np.array(self.times), {n: data[:, j].copy() for j, n in enumerate(self.names)}, metadata or {})
+
+
+class SignalError(RuntimeError):
+    """An exchanged signal that is not finite, or beyond its bound (a diverging run)."""
+
+    def __init__(self, unit: str, variable: str, value: float, time: float, bound: float | None = None, detail: str = "") -> None:
+        self.unit, self.variable, self.value, self.time = unit, variable, value, time
+        what = "not a finite number" if not math.isfinite(value) else f"beyond the physical bound {bound:g}: the run diverges"
+        because = f" (the unit reported: {detail})" if detail else ""
+        super().__init__(f"{unit}: {variable} = {value:.6g} at t = {time:.6g} s: {what}{because}")
+
+
+class SignalGuard:
+    """After every exchange: every connected output finite and within the system's bounds."""
+
+    def __init__(self, execution) -> None:
+        alg = execution.algorithm
+        self.positions = alg.connected_positions
+        self.keys = alg.connected_names
+        labels = {(s.unit.name, s.variable.name): s.name.split(".", 1)[1] if "." in s.name else s.name for s in execution.bound.signals}
+        self.labels = [labels.get(k, k[1]) for k in self.keys]
+        limits = []
+        for unit, variable in self.keys:
+            limit = math.inf
+            for b in execution.bound.system.bounds:
+                if fnmatch.fnmatchcase(unit, b.unit) and fnmatch.fnmatchcase(variable, b.variable):
+                    limit = min(limit, b.limit)
+            limits.append(limit)
+        self.limits = np.array(limits)
+        self.instances = execution.instances
+
+    def wants(self, t: float) -> bool:
+        return False
+
+    def observe(self, execution, t: float) -> None:
+        values = execution.algorithm.y[self.positions]
+        if np.all(np.abs(values) <= self.limits):
+            return
+        for (unit, _), label, value, limit in zip(self.keys, self.labels, values.tolist(), self.limits.tolist()):
+            if not math.isfinite(value) or abs(value) > limit:
+                raise SignalError(unit, label, value, t, limit, execution.instances[unit].last_message())
+
+
+class Progress:
+    """A progress bar (tqdm, shown after a second) over ``total`` steps."""
+
+    def __init__(self, total: int) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, unit="step", delay=1.0, mininterval=0.5, leave=False)
+        self.count = 0
+
+    def wants(self, t: float) -> bool:
+        return False
+
+    def observe(self, execution, t: float) -> None:
+        self.count += 1
+        if self.count % 200 == 0:
+            self.bar.update(200)
+
+    def close(self) -> None:
+        self.bar.close()

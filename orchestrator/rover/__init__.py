@@ -1,0 +1,1 @@
+"""The rover: configuration, topology (how chassis, wheels and driver connect), maneuvers, reference, static analysis, figures."""

@@ -1,0 +1,63 @@
+"""``run_cosimulation``: the rover of a :class:`~.spec.SystemSpec` under its driver inputs, through the engine."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from ..cosim import CoSimulationError, ParameterEvents, RunResult, simulate
+from .inputs import DriveInputs
+from .spec import SystemSpec
+from .topology import ParameterChange, rover_system
+
+COUPLINGS = ("gauss-seidel", "jacobi")
+EXTRAPOLATIONS = ("hold", "linear")
+
+
+def run_cosimulation(
+    system: SystemSpec,
+    inputs: DriveInputs,
+    *,
+    stop_time: float,
+    step_size: float = 0.005,
+    start_time: float = 0.0,
+    output_interval: float | None = None,
+    coupling: str = "gauss-seidel",
+    extrapolation: str = "linear",
+    events: Sequence[ParameterChange] = (),
+    record: Sequence[str] | None = None,
+    csv_path: str | Path | None = None,
+    progress: bool = False,
+    on_step: Callable[[float], None] | None = None,
+    keep_in_memory: bool = True,
+) -> RunResult:
+    """Co-simulate the rover ``system`` under ``inputs`` from ``start_time`` to ``stop_time`` [s].
+
+    The chassis, the wheel units and the driver unit (which plays ``inputs``)
+    are connected by :mod:`.topology`; ``coupling`` is the engine's
+    algorithm, ``extrapolation`` its predictor policy. ``output_interval``,
+    ``record``, ``csv_path`` and ``keep_in_memory`` are as for
+    :func:`orchestrator.cosim.simulate`. On a failure the units are freed and
+    :class:`~orchestrator.cosim.CoSimulationError` carries the results up to
+    the last good step.
+    """
+    if extrapolation not in EXTRAPOLATIONS:
+        raise ValueError(f"extrapolation must be one of {', '.join(EXTRAPOLATIONS)}, got {extrapolation!r}")
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, got {coupling!r}")
+    rover = rover_system(system, inputs)
+    try:
+        manipulators = [ParameterEvents(rover.parameter_events(events))] if events else []
+        try:
+            result = simulate(
+                rover.system, stop_time=stop_time, step_size=step_size, start_time=start_time, output_interval=output_interval,
+                algorithm=coupling, predictor=extrapolation, manipulators=manipulators, record=record, csv_path=csv_path,
+                keep_in_memory=keep_in_memory, progress=progress, on_step=on_step, files=rover.files,
+            )
+        except CoSimulationError as exc:
+            exc.result.metadata["skipped_parameters"] = rover.skipped_parameters
+            raise
+    finally:
+        rover.close()
+    result.metadata["skipped_parameters"] = rover.skipped_parameters
+    return result

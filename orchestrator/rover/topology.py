@@ -1,0 +1,250 @@
+"""The one place that says how the rover's units connect.
+
+:func:`rover_system` turns a :class:`~.spec.SystemSpec` and the driver's
+inputs into the engine's :class:`~orchestrator.cosim.System`:
+
+- the chassis' hub outputs ``wheel<i>.hub_*`` feed wheel i's ``hub_*``;
+- wheel i's ``Fx``, ``Fy``, ``Fz`` feed the chassis' ``wheel<i>.F*``;
+- the driver unit's ``wheel<i>.torque`` and ``wheel<i>.steer`` feed wheel
+  i's ``torque`` and ``steer`` (its schedules are its ``schedule`` parameter);
+- every contract parameter a unit offers gets the configuration's value.
+
+Each unit's variables are found through its port map (SPEC §5 names by
+default) and checked against the contract: every problem comes out at once,
+naming unit, FMU and port. Recorded signals keep the contract names and SI
+units (``chassis.X``, ``wheel3.Fx``, ``wheel3.torque``), whatever the FMU
+calls them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from chassis_fmu.ports import HUB_OUTPUTS
+from driver_fmu.schedule import encode_schedules
+
+from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signal, System, Unit
+from ..fmi import FmuError, FmuFile, Variable
+from .inputs import DriveInputs
+from .spec import CHASSIS, DRIVER, REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, PortMapping, SystemSpec, contract_ports, unit_exponents
+
+FORCES = ("Fx", "Fy", "Fz")
+DRIVER_SIGNALS = ("torque", "steer")
+
+# Limits no rover state reaches; past them the run has diverged.
+HUB_POSITION_BOUND = 100.0  # [m]
+HUB_SPEED_BOUND = 1000.0  # [m/s]
+FORCE_BOUND = 1e8  # [N]
+
+
+@dataclass(frozen=True)
+class ParameterChange:
+    """Set a tunable parameter of a unit at ``time`` [s] (contract or FMU name, SI value)."""
+
+    time: float
+    unit: str
+    name: str
+    value: float
+
+
+@dataclass(frozen=True)
+class Port:
+    """A contract port found in a unit's FMU: SI value = ``scale`` * contract value + ``offset``."""
+
+    contract: str
+    variable: Variable
+    scale: float
+    offset: float
+
+    def raw(self, contract_value: float) -> float:
+        """The FMU value of a contract (SI) value."""
+        return (self.scale * contract_value + self.offset - self.variable.offset) / self.variable.factor
+
+
+@dataclass
+class RoverSystem:
+    """The engine's system with the FMUs it was resolved against (close them with :meth:`close`)."""
+
+    system: System
+    files: dict[Path, FmuFile]
+    ports: dict[str, dict[str, Port]]
+    skipped_parameters: dict[str, list[str]] = field(default_factory=dict)
+
+    def close(self) -> None:
+        for f in self.files.values():
+            f.close()
+
+    def parameter_events(self, changes: Sequence[ParameterChange]) -> list[ParameterEvent]:
+        """Parameter changes by contract name as engine events on the FMU's variables."""
+        events = []
+        for ch in changes:
+            port = self.ports.get(ch.unit, {}).get(ch.name)
+            if port is not None:
+                events.append(ParameterEvent(ch.time, ch.unit, port.variable.name, port.raw(ch.value)))
+            else:
+                events.append(ParameterEvent(ch.time, ch.unit, ch.name, ch.value))
+        return events
+
+
+def resolve_port(unit: str, fmu: FmuFile, contract: str, mapping: PortMapping, causality: str, unit_symbol: str,
+                 problems: list[str]) -> Port | None:
+    """Contract port ``contract`` of ``unit`` in ``fmu``, or None with the problem added."""
+    var = fmu.variables.get(mapping.variable)
+    via = f" (mapped to {mapping.variable!r})" if mapping.variable != contract else ""
+    if var is None:
+        problems.append(f"{unit} ({fmu.path.name}): no variable {mapping.variable!r} for the {causality} port {contract!r}{via}")
+        return None
+    if var.causality != causality:
+        problems.append(f"{unit} ({fmu.path.name}): {mapping.variable!r}{via} is an {var.causality}, expected an {causality} for port {contract!r}")
+        return None
+    if causality != "parameter" and not var.is_real:
+        problems.append(f"{unit} ({fmu.path.name}): {mapping.variable!r}{via} is of type {var.type}, expected a real for port {contract!r}")
+        return None
+    if var.base_exponents is not None and unit_symbol and tuple(sorted(var.base_exponents)) != tuple(sorted(unit_exponents(unit_symbol))):
+        problems.append(f"{unit} ({fmu.path.name}): {mapping.variable!r}{via} has unit {var.unit!r}, incompatible with {unit_symbol!r} of port {contract!r}")
+        return None
+    if mapping.is_identity:
+        return Port(contract, var, 1.0, 0.0)
+    # an explicit map gives the FMU value itself (its declared unit is not applied on top)
+    return Port(contract, var, var.factor * mapping.scale, var.factor * mapping.offset + var.offset)
+
+
+def _connect(source_unit: str, source: Port, target_unit: str, target: Port) -> Connection:
+    # contract c = (SI_source - O_s) / S_s, SI_target = S_t c + O_t
+    factor = target.scale / source.scale
+    return Connection((source_unit, source.variable.name), (target_unit, target.variable.name),
+                      factor, target.offset - factor * source.offset)
+
+
+def _signal(name: str, unit: str, port: Port) -> Signal:
+    return Signal(name, unit, port.variable.name, 1.0 / port.scale, -port.offset / port.scale)
+
+
+def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
+    by_path: dict[Path, FmuFile | None] = {}
+    fmus: dict[str, FmuFile] = {}
+    for name in spec.unit_names():
+        path = spec.fmu_path(name).resolve()
+        if path not in by_path:
+            try:
+                by_path[path] = FmuFile(path)
+            except FmuError as exc:
+                problems.append(f"{name}: {exc}")
+                by_path[path] = None
+                continue
+        if by_path[path] is None:
+            problems.append(f"{name}: {path}: cannot be used (see above)")
+        else:
+            fmus[name] = by_path[path]
+    return fmus
+
+
+def _wanted_ports(spec: SystemSpec, name: str, fmu: FmuFile, record_diagnostics: bool) -> list[tuple[str, str, bool]]:
+    """(contract port, causality, required) of unit ``name``."""
+    contract = contract_ports(name)
+    n = spec.n_wheels
+    if name == CHASSIS:
+        wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
+        wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
+        return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
+    if name == DRIVER:
+        return [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
+    wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS] + [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
+    if record_diagnostics:
+        wanted += [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
+    return wanted
+
+
+def rover_system(spec: SystemSpec, inputs: DriveInputs, *, record_diagnostics: bool = True) -> RoverSystem:
+    """The rover of ``spec`` driven by ``inputs`` as an engine system; raises
+    :class:`ConfigurationError` listing every problem (FMUs closed again)."""
+    if inputs.n_wheels != spec.n_wheels:
+        raise ValueError(f"inputs for {inputs.n_wheels} wheels given to a {spec.n_wheels}-wheel system")
+    problems: list[str] = []
+    fmus = _open(spec, problems)
+    try:
+        result = _build(spec, inputs, fmus, problems, record_diagnostics)
+    except BaseException:
+        for f in {id(f): f for f in fmus.values()}.values():
+            f.close()
+        raise
+    if problems:
+        for f in {id(f): f for f in fmus.values()}.values():
+            f.close()
+        raise ConfigurationError(problems)
+    return result
+
+
+def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], problems: list[str], record_diagnostics: bool) -> RoverSystem:
+    ports: dict[str, dict[str, Port]] = {}
+    units: list[Unit] = []
+    skipped: dict[str, list[str]] = {}
+    for name in spec.unit_names():
+        unit_spec = spec.unit(name)
+        contract = contract_ports(name)
+        for key in unit_spec.port_map:
+            if key not in contract:
+                kind = name.rstrip("0123456789")
+                problems.append(f"{name}: port map names {key!r}, which is not a port of the {kind} contract")
+        fmu = fmus.get(name)
+        if fmu is None:
+            continue
+        found: dict[str, Port] = {}
+        for port_name, causality, required in _wanted_ports(spec, name, fmu, record_diagnostics):
+            mapping = unit_spec.mapping(port_name)
+            if not required and mapping.variable not in fmu.variables:
+                continue  # optional ports the unit lacks are skipped
+            port = resolve_port(name, fmu, port_name, mapping, causality, contract[port_name].unit, problems)
+            if port is not None:
+                found[port_name] = port
+        parameters: dict[str, object] = {}
+        for contract_name, value in spec.contract_parameters(name).items():
+            mapping = unit_spec.mapping(contract_name)
+            var = fmu.variables.get(mapping.variable)
+            if var is None or var.causality != "parameter":
+                skipped.setdefault(name, []).append(contract_name)  # a third-party unit may not have every contract parameter
+                continue
+            port = resolve_port(name, fmu, contract_name, mapping, "parameter", contract[contract_name].unit, problems)
+            if port is not None:
+                found[contract_name] = port
+                parameters[var.name] = port.raw(value) if var.is_real else value
+        if name == DRIVER:
+            parameters[unit_spec.mapping("schedule").variable] = encode_schedules(inputs.torque, inputs.steer)
+        if name.startswith("wheel") and unit_spec.mapping("terrain_z").variable in fmu.variables:
+            terrain = inputs.terrain_z[int(name[5:]) - 1]
+            if len(set(terrain.values)) > 1:
+                problems.append(f"{name}: a terrain height that varies in time needs a terrain unit; give a constant")
+            else:
+                parameters[unit_spec.mapping("terrain_z").variable] = terrain.values[0]
+        parameters.update(unit_spec.parameters)
+        ports[name] = found
+        units.append(Unit(name, fmu.path, parameters))
+    if CHASSIS in fmus:
+        n_param = spec.chassis.mapping("n_wheels").variable
+        if n_param not in fmus[CHASSIS].variables:
+            problems.append(f"{CHASSIS} ({fmus[CHASSIS].path.name}): no parameter {n_param!r}: the chassis unit cannot be told it has {spec.n_wheels} wheels")
+    if problems:
+        return RoverSystem(System(units), {}, ports, skipped)
+
+    chassis = ports[CHASSIS]
+    connections: list[Connection] = []
+    signals = [_signal(f"chassis.{p.contract}", CHASSIS, p) for p in chassis.values()
+               if p.variable.causality == "output" and not p.contract.startswith("wheel")]
+    bounds = [Bound(CHASSIS, chassis[f"wheel{i}.hub_z"].variable.name, HUB_POSITION_BOUND) for i in range(1, spec.n_wheels + 1)]
+    bounds += [Bound(CHASSIS, chassis[f"wheel{i}.{h}"].variable.name, HUB_SPEED_BOUND) for i in range(1, spec.n_wheels + 1) for h in HUB_OUTPUTS if h != "hub_z"]
+    for i in range(1, spec.n_wheels + 1):
+        name = f"wheel{i}"
+        wheel = ports[name]
+        for hub in HUB_OUTPUTS:
+            connections.append(_connect(CHASSIS, chassis[f"{name}.{hub}"], name, wheel[hub]))
+        for force in FORCES:
+            connections.append(_connect(name, wheel[force], CHASSIS, chassis[f"{name}.{force}"]))
+            bounds.append(Bound(name, wheel[force].variable.name, FORCE_BOUND))
+        for s in DRIVER_SIGNALS:
+            connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{s}"], name, wheel[s]))
+        signals += [_signal(f"{name}.{p.contract}", name, p) for p in wheel.values() if p.variable.causality == "output"]
+        signals += [_signal(f"{name}.{s}", name, wheel[s]) for s in DRIVER_SIGNALS]
+    files = {f.path.resolve(): f for f in fmus.values()}
+    return RoverSystem(System(units, connections, signals, bounds), files, ports, skipped)

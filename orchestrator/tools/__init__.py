@@ -1,0 +1,1 @@
+"""Tools around the units: build-fmus, compliance checks, the host environment for C hosts."""
