@@ -10,8 +10,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.study import load_study, run_study
-from orchestrator.system import default_fmu_dir
+from orchestrator.apps.study import load_study, run_study
+from orchestrator.rover.spec import default_fmu_dir
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

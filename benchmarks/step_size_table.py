@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.build import build_fmus, fmus_up_to_date
-from orchestrator.maneuvers import MANEUVERS, thesis_maneuver
-from orchestrator.master import run_cosimulation
-from orchestrator.reference import simulate_reference
-from orchestrator.rover import Rover
-from orchestrator.system import SystemSpec, default_fmu_dir
+from orchestrator.tools.build import build_fmus, fmus_up_to_date
+from orchestrator.rover.maneuvers import MANEUVERS, thesis_maneuver
+from orchestrator.rover.run import run_cosimulation
+from orchestrator.rover.reference import simulate_reference
+from orchestrator.rover.vehicle import Rover
+from orchestrator.rover.spec import SystemSpec, default_fmu_dir
 
 SIGNALS = ("X", "Y", "yaw", "vx")
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator import fmi
-from orchestrator.build import build_fmus
+from orchestrator.tools.build import build_fmus
 
 
 @pytest.fixture(scope="session")
@@ -27,7 +27,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    if "status" in _SESSION and fmi.LOADED:
+    if "status" in _SESSION and fmi.libraries_loaded():
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(_SESSION["status"])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestrator.results import RunResult
+from orchestrator.cosim.results import RunResult
 
 
 def window(res: RunResult, name: str, t0: float, t1: float) -> np.ndarray:

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.maneuvers import thesis_maneuver
-from orchestrator.master import run_cosimulation
-from orchestrator.reference import simulate_reference
-from orchestrator.results import RunResult
-from orchestrator.rover import Rover
-from orchestrator.scenario import load_scenario
+from orchestrator.rover.maneuvers import thesis_maneuver
+from orchestrator.rover.run import run_cosimulation
+from orchestrator.rover.reference import simulate_reference
+from orchestrator.cosim.results import RunResult
+from orchestrator.rover.vehicle import Rover
+from orchestrator.apps.scenario import load_scenario
 
 
 @functools.cache

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.cli import main
+from orchestrator.apps.cli import main
 from orchestrator.fmi import FmuError, FmuFile
 
 from .runs import SCENARIO_DIR
@@ -97,7 +97,7 @@ def test_a_foreign_fmu_lacking_ports_fails_pre_flight(fmu_dir, tmp_path, capsys,
 def test_no_traceback_from_the_command_line(tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text(edit("wheels = 6", "wheels = 7"))
-    done = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(f)], capture_output=True, text=True, timeout=120,
+    done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(f)], capture_output=True, text=True, timeout=120,
                           cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 2
     assert done.stderr.strip() == f"rover-cosim run: {f}: vehicle.wheels: expected an even wheel count >= 4, got 7"

@@ -12,11 +12,12 @@ import numpy as np
 import pytest
 
 from orchestrator import fmi
-from orchestrator.cli import main
-from orchestrator.master import CoSimulationError, run_cosimulation
-from orchestrator.results import RunResult
-from orchestrator.runner import run_scenario
-from orchestrator.scenario import load_scenario
+from orchestrator.apps.cli import main
+from orchestrator.cosim import CoSimulationError
+from orchestrator.rover.run import run_cosimulation
+from orchestrator.cosim.results import RunResult
+from orchestrator.apps.runner import run_scenario
+from orchestrator.apps.scenario import load_scenario
 
 from .runs import SCENARIO_DIR, short_turn
 from .third_party.c_wheel import PORT_MAP, build_c_wheel
@@ -75,10 +76,10 @@ def test_every_instance_is_freed_after_a_failure(tmp_path, fmu_dir, monkeypatch)
         freed.append(self.name)
         return original(self)
 
-    monkeypatch.setattr(fmi.Fmi2Instance, "terminate_and_free", counting)
+    monkeypatch.setattr(fmi.instance.Fmi2Instance, "terminate_and_free", counting)
     with pytest.raises(CoSimulationError):
         run_cosimulation(system, scenario.inputs(system.rover), stop_time=3.0)
-    assert sorted(freed) == sorted(["chassis", *(f"wheel{i}" for i in range(1, 7))])
+    assert sorted(freed) == sorted(["chassis", *(f"wheel{i}" for i in range(1, 7)), "driver"])
 
 
 def test_an_exception_inside_a_python_unit(tmp_path, fmus_env):
@@ -118,7 +119,7 @@ def test_an_interrupt_keeps_the_results(fmu_dir):
 def test_ctrl_c_on_the_command_line(tmp_path, fmu_dir):
     out = tmp_path / "out"
     env = {"ROVER_COSIM_FMUS": str(fmu_dir), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SCENARIO_DIR / "front_steer.toml"), "--out", str(out), "--quiet"],
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "run", str(SCENARIO_DIR / "front_steer.toml"), "--out", str(out), "--quiet"],
                             cwd=Path(__file__).resolve().parent.parent, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not ((out / "results.csv").is_file() and (out / "results.csv").stat().st_size > 50_000):

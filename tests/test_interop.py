@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from orchestrator.cli import main
-from orchestrator.compliance import DYNAMIC_CHECKS, check_fmu
-from orchestrator.host import libpython
-from orchestrator.ssp import SSD, export_ssp
+from orchestrator.apps.cli import main
+from orchestrator.tools.compliance import DYNAMIC_CHECKS, check_fmu
+from orchestrator.tools.host import libpython
+from orchestrator.apps.export import SSD, export_ssp
 
 from .runs import SCENARIO_DIR, cosim
 from .third_party.c_wheel import build_c_wheel
@@ -79,7 +79,7 @@ def _libcosim_run(ssp: Path, step: float, stop: float, names: list[str]) -> dict
 
 def test_exported_ssp_runs_in_libcosim_and_reproduces_the_maneuver(fmu_dir, tmp_path):
     pytest.importorskip("libcosimpy")
-    from orchestrator.scenario import load_scenario
+    from orchestrator.apps.scenario import load_scenario
 
     scenario = load_scenario(SCENARIO_DIR / "front_steer.toml")
     ssp = export_ssp(scenario, tmp_path / "rover.ssp", fmu_dir=fmu_dir)
@@ -93,7 +93,7 @@ def test_exported_ssp_runs_in_libcosim_and_reproduces_the_maneuver(fmu_dir, tmp_
 
 
 def test_ssp_archive_structure(fmu_dir, tmp_path):
-    from orchestrator.scenario import load_scenario
+    from orchestrator.apps.scenario import load_scenario
 
     scenario = load_scenario(SCENARIO_DIR / "double_steer.toml", n_wheels=8)
     a = export_ssp(scenario, tmp_path / "a.ssp", fmu_dir=fmu_dir)

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from orchestrator.inputs import DriveInputs, Schedule, uniform
-from orchestrator.maneuvers import thesis_maneuver
-from orchestrator.reference import simulate_reference
-from orchestrator.rover import Rover
+from orchestrator.rover.inputs import DriveInputs, Schedule, uniform
+from orchestrator.rover.maneuvers import thesis_maneuver
+from orchestrator.rover.reference import simulate_reference
+from orchestrator.rover.vehicle import Rover
 
 from .maneuver_checks import check_accel_coast, check_accel_coast_6_vs_8, check_double_vs_front, check_front_steer, check_motor_loss
 

@@ -6,11 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.maneuvers import thesis_maneuver
-from orchestrator.results import RunResult
-from orchestrator.runner import run_scenario
-from orchestrator.scenario import load_scenario
+from orchestrator.apps.cli import main
+from orchestrator.rover.maneuvers import thesis_maneuver
+from orchestrator.cosim.results import RunResult
+from orchestrator.apps.runner import run_scenario
+from orchestrator.apps.scenario import load_scenario
 
 from .runs import SCENARIO_DIR, SCENARIO_FILES, short_turn
 
@@ -107,7 +107,7 @@ def test_cli_run_end_to_end(fmu_dir, tmp_path):
     f = tmp_path / "short.toml"
     f.write_text(SHORT)
     env = {"ROVER_COSIM_FMUS": str(fmu_dir), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
-    done = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(f), "--out", str(tmp_path / "cli"), "--quiet"],
+    done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(f), "--out", str(tmp_path / "cli"), "--quiet"],
                           capture_output=True, text=True, env=env, cwd=Path(__file__).resolve().parent.parent, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "short_turn: ok" in done.stdout and "real-time factor" in done.stdout

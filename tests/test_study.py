@@ -4,10 +4,10 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.runner import run_scenario
-from orchestrator.scenario import ScenarioError, load_scenario
-from orchestrator.study import KEY_FIGURES, load_study, plot_study, run_study
+from orchestrator.apps.cli import main
+from orchestrator.apps.runner import run_scenario
+from orchestrator.apps.scenario import ScenarioError, load_scenario
+from orchestrator.apps.study import KEY_FIGURES, load_study, plot_study, run_study
 
 from .runs import SCENARIO_DIR
 

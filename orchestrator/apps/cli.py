@@ -12,9 +12,10 @@ from pathlib import Path
 
 from ..cosim import ConfigurationError
 from ..fmi import FmuError
+from ..ssp import SspError
 from .scenario import ScenarioError
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 DEMO_SCENARIOS = ("static_table", "accel_coast_6w", "accel_coast_8w", "front_steer", "double_steer", "motor_loss")
 DEMO_COMPARISONS = {"compare_accel_coast_6w_8w": ("accel_coast_6w", "accel_coast_8w"), "compare_front_double_steer": ("front_steer", "double_steer")}
 
@@ -27,10 +28,23 @@ def _static(args: argparse.Namespace) -> int:
     return 0
 
 
+def _is_ssp(path: str) -> bool:
+    return path.endswith(".ssp") or (Path(path) / "SystemStructure.ssd").is_file()
+
+
 def _run(args: argparse.Namespace) -> int:
-    from .runner import print_summary, run_scenario
+    from .runner import print_summary, run_scenario, run_ssp
     from .scenario import load_scenario
 
+    if _is_ssp(args.scenario):
+        if args.wheels is not None or args.reference:
+            raise ValueError(f"{args.scenario}: --wheels and --reference apply to scenario files, not to an SSP archive")
+        out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
+        outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
+        print_summary(outcome)
+        return 0 if outcome.status == "ok" else 130 if outcome.reason == "interrupted" else 1
+    if args.stop is not None:
+        raise ValueError(f"{args.scenario}: --stop applies to SSP archives; a scenario's duration is its [run] duration")
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
     try:
@@ -52,8 +66,8 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
     from .export import export_ssp
+    from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
     try:
@@ -66,9 +80,9 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from ..rover.spec import default_fmu_dir
     from ..tools.compliance import PASS, SKIP, as_json, check_fmu, format_checks
     from .runner import ensure_fmus
-    from ..rover.spec import default_fmu_dir
 
     paths = [Path(p) for p in args.fmus]
     if not paths:
@@ -113,10 +127,10 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    from ..rover.spec import default_fmu_dir
     from .compare import compare_runs
     from .runner import ensure_fmus, print_summary, run_scenario
     from .scenario import load_scenario
-    from ..rover.spec import default_fmu_dir
 
     out = Path(args.out)
     ensure_fmus(default_fmu_dir())
@@ -152,10 +166,11 @@ def build_parser() -> argparse.ArgumentParser:
     static.add_argument("--json", action="store_true", help="print JSON instead of a table")
     static.set_defaults(handler=_static)
 
-    run = sub.add_parser("run", help="run a scenario file: results.csv, summary.json and figures/")
-    run.add_argument("scenario", help="scenario TOML file (see scenarios/)")
+    run = sub.add_parser("run", help="run a scenario file or an SSP archive: results.csv, summary.json and figures/")
+    run.add_argument("scenario", help="scenario TOML file (see scenarios/), or an SSP 1.0 archive (.ssp)")
     run.add_argument("--out", help="output folder (default: runs/<scenario name>)")
     _overrides(run)
+    run.add_argument("--stop", type=float, help="stop time [s] of an SSP archive's run (default: its DefaultExperiment)")
     run.add_argument("--reference", action="store_true", help="solve the monolithic reference instead of co-simulating the FMUs")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(handler=_run)
@@ -201,7 +216,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (ScenarioError, ConfigurationError, FmuError, ValueError, RuntimeError) as exc:
+    except (ScenarioError, SspError, ConfigurationError, FmuError, ValueError, RuntimeError) as exc:
         if args.debug:
             traceback.print_exc()
         message = str(exc) if not isinstance(exc, ConfigurationError) else "; ".join(exc.problems)

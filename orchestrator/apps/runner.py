@@ -12,7 +12,7 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
-from ..cosim import ConfigurationError, CoSimulationError, RunResult
+from ..cosim import ConfigurationError, CoSimulationError, RunResult, simulate
 from ..fmi import FmuError
 from ..rover.figures import plot_run
 from ..rover.key_figures import key_figures
@@ -20,6 +20,7 @@ from ..rover.reference import simulate_reference
 from ..rover.run import run_cosimulation
 from ..rover.spec import default_fmu_dir
 from ..rover.static import format_static_table, static_table
+from ..ssp import SspError, read_ssp
 from ..tools.build import build_fmus, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
 
@@ -133,15 +134,63 @@ def run_scenario(
         status, reason = "failed", "interrupted"
     except Exception as exc:  # anything else still leaves a summary behind
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
-    wall = wallclock.perf_counter() - t0
-    summary.update(status=status, reason=reason, wall_time_s=wall, real_time_factor=scenario.duration / wall if status == "ok" and wall > 0 else None)
+    summary["wall_time_s"] = wallclock.perf_counter() - t0
+    return _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
+
+
+def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status: str, reason: str | None, duration: float,
+            figures: bool, n_wheels: int | None) -> RunOutcome:
+    """Complete and write the summary, draw the figures of a rover run."""
+    wall = summary["wall_time_s"]
+    summary.update(status=status, reason=reason, real_time_factor=duration / wall if status == "ok" and wall > 0 else None)
     if result is not None:
-        summary["key_figures"] = key_figures(result, scenario.n_wheels)
+        if n_wheels is not None:
+            summary["key_figures"] = key_figures(result, n_wheels)
         summary["recorded_until"] = float(result.time[-1]) if len(result.time) else None
     _write_json(out / "summary.json", summary)
-    if figures and result is not None and len(result.time) > 1:
-        plot_run(result, scenario.n_wheels, out / "figures", title=f"{scenario.name} ({scenario.n_wheels} wheels)")
+    if figures and n_wheels is not None and result is not None and len(result.time) > 1:
+        plot_run(result, n_wheels, out / "figures", title=f"{summary['scenario']['name']} ({n_wheels} wheels)")
     return RunOutcome(out, status, reason, summary, result)
+
+
+def run_ssp(
+    path: Path, out_dir: str | Path, *, stop_time: float | None = None, step_size: float | None = None, progress: bool = True,
+    figures: bool = True,
+) -> RunOutcome:
+    """Run the SSP archive at ``path`` (its default experiment unless ``stop_time`` / ``step_size``
+    say otherwise) and write ``results.csv``, ``summary.json`` and, for a rover, ``figures/``."""
+    out = Path(out_dir)
+    with read_ssp(path) as archive:
+        stop = stop_time if stop_time is not None else archive.stop_time
+        step = step_size if step_size is not None else archive.step_size
+        if stop is None:
+            raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: no stopTime; give --stop")
+        if step is None:
+            raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: no step size (no FixedStepAlgorithm annotation); give --step")
+        out.mkdir(parents=True, exist_ok=True)
+        summary: dict[str, Any] = {
+            "status": "running", "reason": None, "solver": "co-simulation", "ssp": str(path),
+            "scenario": {"name": archive.name, "file": str(path)}, "versions": versions(), "step_size": step, "stop_time": stop,
+        }
+        interval = archive.output_interval if archive.output_interval and step_size is None else None
+        t0 = wallclock.perf_counter()
+        try:
+            result = simulate(archive.system, stop_time=stop, step_size=step, start_time=archive.start_time, output_interval=interval,
+                              csv_path=out / "results.csv", progress=progress)
+            status, reason = "ok", None
+            summary.update(steps=result.metadata["steps"], fmus=result.metadata["fmus"])
+        except ConfigurationError as exc:
+            raise ConfigurationError([f"{path}: {p}" for p in exc.problems]) from None
+        except CoSimulationError as exc:
+            result, status, reason = exc.result, "failed", str(exc)
+        summary["wall_time_s"] = wallclock.perf_counter() - t0
+    return _finish(out, summary, result, status, reason, stop - archive.start_time, figures, _rover_wheels(result))
+
+
+def _rover_wheels(result: RunResult) -> int | None:
+    """The wheel count of a run that records the rover's signals, else None."""
+    n = sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
+    return n if n >= 2 and "chassis.X" in result.names() else None
 
 
 def _run_static(scenario: Scenario, out: Path, log) -> RunOutcome:

@@ -77,7 +77,7 @@ def _platform_binary_dir() -> tuple[str, str]:
     return "win64", f"{arch3}-windows"
 
 
-def _safe_extract(path: Path, archive: zipfile.ZipFile, target: Path) -> None:
+def safe_extract(path: Path, archive: zipfile.ZipFile, target: Path) -> None:
     root = target.resolve()
     for info in archive.infolist():
         name = info.filename
@@ -115,7 +115,7 @@ class FmuFile:
         with zipfile.ZipFile(self.path) as archive:
             if "modelDescription.xml" not in archive.namelist():
                 raise FmuError(f"{self.path}: no modelDescription.xml in the archive")
-            _safe_extract(self.path, archive, self._tmp)
+            safe_extract(self.path, archive, self._tmp)
         try:
             version = ElementTree.parse(self._tmp / "modelDescription.xml").getroot().get("fmiVersion")
         except ElementTree.ParseError as exc:

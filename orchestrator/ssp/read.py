@@ -1,0 +1,244 @@
+"""Reading an SSP 1.0 archive (ours or another tool's) as a :class:`~orchestrator.cosim.System`.
+
+Supported: one flat system of FMU components (``application/x-fmu-sharedlibrary``),
+connections between component connectors (with ``LinearTransformation``;
+without one, values are converted between the connectors' declared units
+unless ``suppressUnitConversion``), parameter bindings to ``.ssv`` files or
+inline parameter sets at the component or the system level (names
+``element.variable`` there), the default experiment and Open Simulation
+Platform's fixed-step annotation. Anything else stops with :class:`SspError`,
+one line naming the archive, the file inside it and the element.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+from xml.etree import ElementTree as ET
+
+from ..cosim import Bound, Connection, Signal, System, Unit
+from ..fmi.archive import FmuError, safe_extract
+from .common import FMU_TYPE, OSP, ROVER, ROVER_ANNOTATION, SSC, SSD, SSV, q
+
+SSD_FILE = "SystemStructure.ssd"
+
+
+class SspError(ValueError):
+    """An SSP archive that cannot be run: ``archive: file: element: what is wrong``."""
+
+
+@dataclass
+class SspArchive:
+    """A system read from an SSP archive; its FMUs live in a folder removed by :meth:`close`."""
+
+    path: Path
+    name: str
+    system: System
+    start_time: float = 0.0
+    stop_time: float | None = None
+    step_size: float | None = None
+    output_interval: float | None = None  # [s] how often to record, from our annotation
+    folder: Path | None = None
+    warnings: list[str] = field(default_factory=list)
+
+    def close(self) -> None:
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+    def __enter__(self) -> SspArchive:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _describe(el: ET.Element) -> str:
+    tag = el.tag.split("}")[-1]
+    name = el.get("name")
+    if tag == "Connection":
+        return f"Connection {el.get('startElement')}.{el.get('startConnector')} -> {el.get('endElement')}.{el.get('endConnector')}"
+    return f"{tag} {name!r}" if name else tag
+
+
+def read_ssp(path: str | Path) -> SspArchive:
+    """Read the SSP archive (or unpacked folder) at ``path``; raises :class:`SspError`."""
+    path = Path(path)
+    if not path.exists():
+        raise SspError(f"{path}: no such SSP archive")
+    folder = None
+    if path.is_dir():
+        root_dir = path
+    else:
+        if not zipfile.is_zipfile(path):
+            raise SspError(f"{path}: not an SSP archive (not a zip file)")
+        folder = Path(tempfile.mkdtemp(prefix="rover_ssp_"))
+        try:
+            with zipfile.ZipFile(path) as z:
+                safe_extract(path, z, folder)
+        except (FmuError, zipfile.BadZipFile, OSError) as exc:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise SspError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
+        root_dir = folder
+    try:
+        archive = _read(path, root_dir)
+    except BaseException:
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
+    archive.folder = folder
+    return archive
+
+
+def _parse(path: Path, root_dir: Path, name: str) -> ET.Element:
+    file = root_dir / name
+    if not file.is_file():
+        raise SspError(f"{path}: {name}: missing from the archive")
+    try:
+        return ET.parse(file).getroot()
+    except ET.ParseError as exc:
+        raise SspError(f"{path}: {name}: not well-formed XML: {exc}") from None
+
+
+def _resource(path: Path, root_dir: Path, where: str, el: ET.Element, source: str | None) -> Path:
+    if not source:
+        raise SspError(f"{path}: {where}: {_describe(el)}: no source given")
+    pure = PurePosixPath(source.replace("\\", "/"))
+    if source.startswith(("http:", "https:", "file:")) or pure.is_absolute() or ".." in pure.parts:
+        raise SspError(f"{path}: {where}: {_describe(el)}: source {source!r} is not a path inside the archive")
+    file = root_dir / pure
+    if not file.is_file():
+        raise SspError(f"{path}: {where}: {_describe(el)}: source {source!r} is missing from the archive")
+    return file
+
+
+def _value(path: Path, where: str, parameter: ET.Element) -> object:
+    for child in parameter:
+        kind = child.tag.split("}")[-1]
+        text = child.get("value")
+        if text is None:
+            raise SspError(f"{path}: {where}: Parameter {parameter.get('name')!r}: {kind} without a value")
+        try:
+            if kind == "Real":
+                return float(text)
+            if kind in ("Integer", "Enumeration"):
+                return int(text)
+            if kind == "Boolean":
+                if text not in ("true", "false", "1", "0"):
+                    raise ValueError(text)
+                return text in ("true", "1")
+            if kind == "String":
+                return text
+        except ValueError:
+            raise SspError(f"{path}: {where}: Parameter {parameter.get('name')!r}: {text!r} is not a valid {kind}") from None
+        raise SspError(f"{path}: {where}: Parameter {parameter.get('name')!r}: type {kind} is not supported")
+    raise SspError(f"{path}: {where}: Parameter {parameter.get('name')!r}: no value")
+
+
+def _parameter_sets(path: Path, root_dir: Path, where: str, holder: ET.Element) -> dict[str, object]:
+    """Parameter values of the ParameterBindings under ``holder``, by (prefixed) name."""
+    values: dict[str, object] = {}
+    for binding in holder.findall(f"{q(SSD, 'ParameterBindings')}/{q(SSD, 'ParameterBinding')}"):
+        if binding.find(q(SSD, "ParameterMapping")) is not None:
+            raise SspError(f"{path}: {where}: {_describe(binding)}: parameter mappings are not supported")
+        inline = binding.find(f"{q(SSD, 'ParameterValues')}/{q(SSV, 'ParameterSet')}")
+        if inline is not None:
+            ssv, ssv_where = inline, where
+        else:
+            source = binding.get("source")
+            file = _resource(path, root_dir, where, binding, source)
+            ssv_where = source
+            ssv = _parse(path, root_dir, str(file.relative_to(root_dir)))
+            if ssv.tag != q(SSV, "ParameterSet"):
+                raise SspError(f"{path}: {ssv_where}: expected an ssv:ParameterSet, found {ssv.tag.split('}')[-1]}")
+        prefix = binding.get("prefix", "")
+        for parameter in ssv.iter(q(SSV, "Parameter")):
+            name = parameter.get("name")
+            if not name:
+                raise SspError(f"{path}: {ssv_where}: a Parameter without a name")
+            if prefix and not name.startswith(prefix):
+                continue
+            values[name[len(prefix):]] = _value(path, ssv_where, parameter)
+    return values
+
+
+def _number(path: Path, where: str, el: ET.Element, attr: str, default: float | None) -> float | None:
+    text = el.get(attr)
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise SspError(f"{path}: {where}: {_describe(el)}: {attr}={text!r} is not a number") from None
+
+
+def _read(path: Path, root_dir: Path) -> SspArchive:
+    root = _parse(path, root_dir, SSD_FILE)
+    where = SSD_FILE
+    if root.tag != q(SSD, "SystemStructureDescription"):
+        raise SspError(f"{path}: {where}: expected an ssd:SystemStructureDescription, found {root.tag.split('}')[-1]}")
+    system_el = root.find(q(SSD, "System"))
+    if system_el is None:
+        raise SspError(f"{path}: {where}: no System element")
+    units: list[Unit] = []
+    names: set[str] = set()
+    system_values = _parameter_sets(path, root_dir, where, system_el)
+    for el in list(system_el.find(q(SSD, "Elements")) or []):
+        tag = el.tag.split("}")[-1]
+        name = el.get("name")
+        if tag != "Component":
+            raise SspError(f"{path}: {where}: {_describe(el)}: nested systems and {tag} elements are not supported")
+        if el.get("type", FMU_TYPE) != FMU_TYPE:
+            raise SspError(f"{path}: {where}: {_describe(el)}: type {el.get('type')!r} is not supported (expected {FMU_TYPE})")
+        if not name or name in names:
+            raise SspError(f"{path}: {where}: {_describe(el)}: every component needs a name of its own")
+        names.add(name)
+        fmu = _resource(path, root_dir, where, el, el.get("source"))
+        parameters = {k[len(name) + 1:]: v for k, v in system_values.items() if k.startswith(name + ".")}
+        parameters.update(_parameter_sets(path, root_dir, where, el))
+        units.append(Unit(name, fmu, parameters))
+    if not units:
+        raise SspError(f"{path}: {where}: the system has no components")
+    connections = []
+    for el in system_el.findall(f"{q(SSD, 'Connections')}/{q(SSD, 'Connection')}"):
+        ends = [el.get(a) for a in ("startElement", "startConnector", "endElement", "endConnector")]
+        if not ends[1] or not ends[3]:
+            raise SspError(f"{path}: {where}: {_describe(el)}: a connection needs startConnector and endConnector")
+        for element in (ends[0], ends[2]):
+            if not element:
+                raise SspError(f"{path}: {where}: {_describe(el)}: connections to the system's own connectors are not supported")
+            if element not in names:
+                raise SspError(f"{path}: {where}: {_describe(el)}: no component {element!r}")
+        transformation = el.find(q(SSC, "LinearTransformation"))
+        if el.find(q(SSC, "MapTransformation")) is not None or el.find(q(SSC, "BooleanMappingTransformation")) is not None:
+            raise SspError(f"{path}: {where}: {_describe(el)}: only linear transformations are supported")
+        factor = _number(path, where, transformation, "factor", 1.0) if transformation is not None else 1.0
+        offset = _number(path, where, transformation, "offset", 0.0) if transformation is not None else 0.0
+        raw = transformation is not None or el.get("suppressUnitConversion") == "true"
+        try:
+            connections.append(Connection((ends[0], ends[1]), (ends[2], ends[3]), factor, offset, unit_conversion=not raw))
+        except ValueError as exc:
+            raise SspError(f"{path}: {where}: {_describe(el)}: {exc}") from None
+    signals = None
+    bounds = []
+    interval = None
+    for annotation in system_el.findall(f"{q(SSD, 'Annotations')}/{q(SSC, 'Annotation')}"):
+        if annotation.get("type") != ROVER_ANNOTATION:
+            continue
+        block = annotation.find(q(ROVER, "Signals"))
+        signals = [Signal(s.get("name"), s.get("element"), s.get("connector"), _number(path, where, s, "factor", 1.0),
+                          _number(path, where, s, "offset", 0.0)) for s in block.findall(q(ROVER, "Signal"))] if block is not None else None
+        if block is not None:
+            interval = _number(path, where, block, "interval", None)
+            bounds = [Bound(b.get("element"), b.get("connector"), _number(path, where, b, "limit", None)) for b in block.findall(q(ROVER, "Bound"))]
+    start, stop, step = 0.0, None, None
+    experiment = root.find(q(SSD, "DefaultExperiment"))
+    if experiment is not None:
+        start = _number(path, where, experiment, "startTime", 0.0)
+        stop = _number(path, where, experiment, "stopTime", None)
+        fixed = experiment.find(f".//{q(OSP, 'FixedStepAlgorithm')}")
+        if fixed is not None:
+            step = _number(path, where, fixed, "baseStepSize", None)
+    return SspArchive(path, root.get("name") or path.stem, System(units, connections, signals, bounds), start, stop, step, interval)
