@@ -61,7 +61,7 @@ def test_run_writes_results_summary_and_figures(fmu_dir, tmp_path):
     assert summary["status"] == "ok" and summary["reason"] is None
     assert summary["step_size"] == 0.005 and summary["stop_time"] == 2.0
     assert summary["wall_time_s"] > 0 and summary["real_time_factor"] > 0
-    assert set(summary["fmus"]) == {"chassis", *(f"wheel{i}" for i in range(1, 7))}
+    assert set(summary["fmus"]) == {"chassis", *(f"wheel{i}" for i in range(1, 7)), "driver"}  # the driver schedule runs as a unit too
     assert all(len(v["sha256"]) == 64 for v in summary["fmus"].values())
     assert {"rover-cosim", "fmpy", "pythonfmu", "numpy"} <= set(summary["versions"])
     figures = summary["key_figures"]

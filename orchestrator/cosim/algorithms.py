@@ -12,8 +12,8 @@ of numpy operations per unit and no per-value Python work.
   dependencies and steps each unit before the units its direct-feedthrough
   outputs feed (:mod:`.ordering`), which can then follow its end-of-step
   outputs (the trapezoid predictor).
-- :class:`Jacobi` reads every output before setting any input, and every
-  unit steps on extrapolated inputs only.
+- :class:`Jacobi` exchanges the same way and steps every unit on inputs
+  extrapolated from the communication points only, none looking ahead.
 """
 
 from __future__ import annotations
@@ -106,7 +106,8 @@ class CouplingAlgorithm:
         raise NotImplementedError
 
     def rounds(self, bound: BoundSystem) -> tuple[dict[tuple[str, str], int], dict[tuple[str, str], int]]:
-        raise NotImplementedError
+        """The exchange round of each connected output and input (see :func:`.ordering.exchange_rounds`)."""
+        return exchange_rounds(bound.units, bound.connections)
 
     def can_look_ahead(self, c: BoundConnection, rank: dict[str, int]) -> bool:
         return False
@@ -369,23 +370,18 @@ class GaussSeidel(CouplingAlgorithm):
     def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
         return gauss_seidel_order(bound.units, bound.connections)
 
-    def rounds(self, bound: BoundSystem):
-        return exchange_rounds(bound.units, bound.connections)
-
     def can_look_ahead(self, c: BoundConnection, rank: dict[str, int]) -> bool:
         return not c.discrete and rank[c.source.name] < rank[c.target.name]
 
 
 class Jacobi(CouplingAlgorithm):
+    """Every unit steps on inputs predicted from the communication points only
+    (the units could step concurrently); the exchange itself is consistent."""
+
     name = "jacobi"
 
     def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
         return list(bound.units)
-
-    def rounds(self, bound: BoundSystem):
-        read = {(c.source.name, c.source_variable.name): 0 for c in bound.connections}
-        written = {(c.target.name, c.target_variable.name): 0 for c in bound.connections}
-        return read, written
 
 
 ALGORITHMS = {cls.name: cls for cls in (GaussSeidel, Jacobi)}

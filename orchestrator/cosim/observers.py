@@ -125,7 +125,7 @@ class SignalError(RuntimeError):
 
 
 class SignalGuard:
-    """After every exchange: every connected output finite and within the system's bounds."""
+    """After every exchange: every connected output finite and within the system's bounds (given in SI)."""
 
     def __init__(self, execution) -> None:
         alg = execution.algorithm
@@ -139,7 +139,7 @@ class SignalGuard:
             for b in execution.bound.system.bounds:
                 if fnmatch.fnmatchcase(unit, b.unit) and fnmatch.fnmatchcase(variable, b.variable):
                     limit = min(limit, b.limit)
-            limits.append(limit)
+            limits.append(limit / abs(execution.bound.unit(unit).variable(variable).factor))  # bounds are in SI
         self.limits = np.array(limits)
         self.instances = execution.instances
 
@@ -150,9 +150,11 @@ class SignalGuard:
         values = execution.algorithm.y[self.positions]
         if np.all(np.abs(values) <= self.limits):
             return
-        for (unit, _), label, value, limit in zip(self.keys, self.labels, values.tolist(), self.limits.tolist()):
-            if not math.isfinite(value) or abs(value) > limit:
-                raise SignalError(unit, label, value, t, limit, execution.instances[unit].last_message())
+        # the first non-finite value, else the one furthest beyond its bound: the likeliest culprit
+        ratio = np.where(np.isfinite(values), np.abs(values) / self.limits, np.inf)
+        j = int(np.argmax(ratio))
+        unit = self.keys[j][0]
+        raise SignalError(unit, self.labels[j], float(values[j]), t, float(self.limits[j]), execution.instances[unit].last_message())
 
 
 class Progress:

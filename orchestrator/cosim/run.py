@@ -70,7 +70,8 @@ def simulate(
     often the system's signals are recorded, ``record`` keeps those matching
     any of its patterns (``chassis.*``). With ``csv_path`` the rows are
     written as the run goes; with ``keep_in_memory=False`` too they are only
-    written there. The result's metadata holds the FMUs (path and sha256),
+    written there. ``on_step(t)`` is called after each step with the time
+    reached (its exceptions stop the run like any failure). The result's metadata holds the FMUs (path and sha256),
     the step, the steps taken, the wall time and the real-time factor.
     """
     if not keep_in_memory and csv_path is None:
@@ -99,10 +100,9 @@ def simulate(
         for _ in range(n_steps):
             if interrupted:
                 raise KeyboardInterrupt
-            t = execution.time
             execution.step(step_size)
             if on_step is not None:
-                on_step(t)
+                on_step(execution.time)
         recorder.finish(execution)
     except (FmuCallError, SignalError, KeyboardInterrupt, ValueError, RuntimeError) as exc:
         recorder.close()

@@ -246,7 +246,7 @@ def check_fmu(path: str | Path, *, timeout: float = 300.0) -> list[Check]:
         checks.append(contract_checks(fmu))
     finally:
         fmu.close()
-    done = subprocess.run([sys.executable, "-m", "orchestrator.compliance", "--child", str(path)], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-m", "orchestrator.tools.compliance", "--child", str(path)], capture_output=True, text=True,
                           timeout=timeout, env={**os.environ, "PYTHONFAULTHANDLER": "1"})
     try:
         checks += [Check(**c) for c in json.loads(done.stdout.strip().splitlines()[-1])]
