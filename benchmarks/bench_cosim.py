@@ -28,11 +28,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from orchestrator import fmi
-from orchestrator.tools.build import build_fmus, fmus_up_to_date
-from orchestrator.rover.run import run_cosimulation
-from orchestrator.rover.reference import simulate_reference
 from orchestrator.apps.scenario import load_scenario
+from orchestrator.rover.reference import simulate_reference
+from orchestrator.rover.run import run_cosimulation
 from orchestrator.rover.spec import default_fmu_dir
+from orchestrator.tools.build import build_fmus, fmus_up_to_date
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "front_steer.toml"
 
@@ -91,7 +91,7 @@ def libcosim_runner(scenario, fmu_dir: Path, step: float):
     from libcosimpy.CosimManipulator import CosimManipulator
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    from orchestrator.fmi import FmuFile, instantiate
+    from orchestrator.fmi import FmuFile
 
     log_output_level(CosimLogLevel.ERROR)
     system = scenario.system(fmu_dir)

@@ -13,11 +13,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.tools.build import build_fmus, fmus_up_to_date
 from orchestrator.rover.inputs import DriveInputs, Schedule, uniform
 from orchestrator.rover.run import run_cosimulation
-from orchestrator.rover.vehicle import Rover
 from orchestrator.rover.spec import SystemSpec, default_fmu_dir
+from orchestrator.rover.vehicle import Rover
+from orchestrator.tools.build import build_fmus, fmus_up_to_date
 
 
 def rss_mib() -> float:

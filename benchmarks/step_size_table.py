@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.tools.build import build_fmus, fmus_up_to_date
 from orchestrator.rover.maneuvers import MANEUVERS, thesis_maneuver
-from orchestrator.rover.run import run_cosimulation
 from orchestrator.rover.reference import simulate_reference
-from orchestrator.rover.vehicle import Rover
+from orchestrator.rover.run import run_cosimulation
 from orchestrator.rover.spec import SystemSpec, default_fmu_dir
+from orchestrator.rover.vehicle import Rover
+from orchestrator.tools.build import build_fmus, fmus_up_to_date
 
 SIGNALS = ("X", "Y", "yaw", "vx")
 

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.rover.maneuvers import thesis_maneuver
-from orchestrator.rover.run import run_cosimulation
-from orchestrator.rover.reference import simulate_reference
-from orchestrator.cosim.results import RunResult
-from orchestrator.rover.vehicle import Rover
 from orchestrator.apps.scenario import load_scenario
+from orchestrator.cosim.results import RunResult
+from orchestrator.rover.maneuvers import thesis_maneuver
+from orchestrator.rover.reference import simulate_reference
+from orchestrator.rover.run import run_cosimulation
+from orchestrator.rover.vehicle import Rover
 
 
 @functools.cache

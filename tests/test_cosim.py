@@ -1,14 +1,14 @@
 import numpy as np
 import pytest
 
+from orchestrator.cosim import ConfigurationError
+from orchestrator.cosim.results import RunResult
 from orchestrator.rover.inputs import DriveInputs, Schedule, uniform
 from orchestrator.rover.maneuvers import thesis_maneuver
-from orchestrator.cosim import ConfigurationError
 from orchestrator.rover.run import run_cosimulation
-from orchestrator.rover.topology import ParameterChange
-from orchestrator.cosim.results import RunResult
-from orchestrator.rover.vehicle import Rover
 from orchestrator.rover.spec import PortMapping, SystemSpec, UnitSpec
+from orchestrator.rover.topology import ParameterChange
+from orchestrator.rover.vehicle import Rover
 
 from .maneuver_checks import check_accel_coast, check_accel_coast_6_vs_8, check_double_vs_front, check_front_steer, check_motor_loss
 from .runs import cosim, reference, relative_error

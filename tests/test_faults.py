@@ -13,11 +13,11 @@ import pytest
 
 from orchestrator import fmi
 from orchestrator.apps.cli import main
-from orchestrator.cosim import CoSimulationError
-from orchestrator.rover.run import run_cosimulation
-from orchestrator.cosim.results import RunResult
 from orchestrator.apps.runner import run_scenario
 from orchestrator.apps.scenario import load_scenario
+from orchestrator.cosim import CoSimulationError
+from orchestrator.cosim.results import RunResult
+from orchestrator.rover.run import run_cosimulation
 
 from .runs import SCENARIO_DIR, short_turn
 from .third_party.c_wheel import PORT_MAP, build_c_wheel

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from orchestrator.tools.build import build_fmus
 from orchestrator.rover.reference import simulate_wheel_reference
+from orchestrator.tools.build import build_fmus
 from wheel_fmu.unit import WheelInputs, WheelState, static_operating_point, wheel_unit_defaults
 
 from .fmu_driver import Driven

@@ -13,9 +13,9 @@ import pytest
 from fmpy import read_model_description
 
 from orchestrator.apps.cli import main
+from orchestrator.apps.export import SSD, export_ssp
 from orchestrator.tools.compliance import DYNAMIC_CHECKS, check_fmu
 from orchestrator.tools.host import libpython
-from orchestrator.apps.export import SSD, export_ssp
 
 from .runs import SCENARIO_DIR, cosim
 from .third_party.c_wheel import build_c_wheel

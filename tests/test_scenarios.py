@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from orchestrator.apps.cli import main
-from orchestrator.rover.maneuvers import thesis_maneuver
-from orchestrator.cosim.results import RunResult
 from orchestrator.apps.runner import run_scenario
 from orchestrator.apps.scenario import load_scenario
+from orchestrator.cosim.results import RunResult
+from orchestrator.rover.maneuvers import thesis_maneuver
 
 from .runs import SCENARIO_DIR, SCENARIO_FILES, short_turn
 

@@ -262,8 +262,8 @@ def run_study(study: Study, out_dir: str | Path, *, scheduler: str | None = None
     """Run every case not already in ``out_dir/study.csv``; returns all rows, old and new."""
     from dask.distributed import Client, LocalCluster, as_completed
 
-    from .runner import ensure_fmus
     from ..rover.spec import default_fmu_dir
+    from .runner import ensure_fmus
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -202,9 +202,8 @@ def _bind(system: System, files: dict[Path, FmuFile], problems: list[str]) -> Bo
             continue
         (src, src_var), (dst, dst_var) = ends
         if not _units_compatible(src_var, dst_var):
-            problems.append(
-                f"connection {c.label}: unit {src_var.unit!r} of {src.name}.{src_var.name} is incompatible with {dst_var.unit!r} of {dst.name}.{dst_var.name}"
-            )
+            problems.append(f"connection {c.label}: unit {src_var.unit!r} of {src.name}.{src_var.name} is incompatible"
+                            f" with {dst_var.unit!r} of {dst.name}.{dst_var.name}")
             continue
         a, b = _convert(src_var, dst_var, c)
         connections.append(BoundConnection(c, src, src_var, dst, dst_var, a, b))

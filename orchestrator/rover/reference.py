@@ -18,8 +18,8 @@ from scipy.sparse import lil_matrix
 from chassis_fmu import dynamics as chassis
 from wheel_fmu import unit as wheel
 
-from .inputs import DriveInputs
 from ..cosim.results import RunResult
+from .inputs import DriveInputs
 
 N_CHASSIS = len(chassis.ChassisState._fields)
 N_WHEEL = len(wheel.WheelState._fields)

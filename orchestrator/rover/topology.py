@@ -103,7 +103,8 @@ def resolve_port(unit: str, fmu: FmuFile, contract: str, mapping: PortMapping, c
         problems.append(f"{unit} ({fmu.path.name}): {mapping.variable!r}{via} is of type {var.type}, expected a real for port {contract!r}")
         return None
     if var.base_exponents is not None and unit_symbol and tuple(sorted(var.base_exponents)) != tuple(sorted(unit_exponents(unit_symbol))):
-        problems.append(f"{unit} ({fmu.path.name}): {mapping.variable!r}{via} has unit {var.unit!r}, incompatible with {unit_symbol!r} of port {contract!r}")
+        problems.append(f"{unit} ({fmu.path.name}): {mapping.variable!r}{via} has unit {var.unit!r},"
+                        f" incompatible with {unit_symbol!r} of port {contract!r}")
         return None
     if mapping.is_identity:
         return Port(contract, var, 1.0, 0.0)
@@ -224,7 +225,8 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
     if CHASSIS in fmus:
         n_param = spec.chassis.mapping("n_wheels").variable
         if n_param not in fmus[CHASSIS].variables:
-            problems.append(f"{CHASSIS} ({fmus[CHASSIS].path.name}): no parameter {n_param!r}: the chassis unit cannot be told it has {spec.n_wheels} wheels")
+            problems.append(f"{CHASSIS} ({fmus[CHASSIS].path.name}): no parameter {n_param!r}:"
+                            f" the chassis unit cannot be told it has {spec.n_wheels} wheels")
     if problems:
         return RoverSystem(System(units), {}, ports, skipped)
 
@@ -232,8 +234,8 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
     connections: list[Connection] = []
     signals = [_signal(f"chassis.{p.contract}", CHASSIS, p) for p in chassis.values()
                if p.variable.causality == "output" and not p.contract.startswith("wheel")]
-    bounds = [Bound(CHASSIS, chassis[f"wheel{i}.hub_z"].variable.name, HUB_POSITION_BOUND) for i in range(1, spec.n_wheels + 1)]
-    bounds += [Bound(CHASSIS, chassis[f"wheel{i}.{h}"].variable.name, HUB_SPEED_BOUND) for i in range(1, spec.n_wheels + 1) for h in HUB_OUTPUTS if h != "hub_z"]
+    bounds = [Bound(CHASSIS, chassis[f"wheel{i}.{h}"].variable.name, HUB_POSITION_BOUND if h == "hub_z" else HUB_SPEED_BOUND)
+              for i in range(1, spec.n_wheels + 1) for h in HUB_OUTPUTS]
     for i in range(1, spec.n_wheels + 1):
         name = f"wheel{i}"
         wheel = ports[name]

@@ -1,0 +1,144 @@
+"""SSP archives: our export runs back to the same results, a third-party archive
+around units we did not write runs, and malformed archives stop with one line."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.apps.cli import main
+from orchestrator.apps.export import export_ssp
+from orchestrator.apps.scenario import load_scenario
+from orchestrator.cosim import RunResult
+
+from .runs import short_turn
+from .third_party.toy_units import build_toy_units, exact_solution
+
+TOY = {"m1": 1.0, "m2": 2.0, "k0": 20.0, "k": 50.0, "c": 2.0, "x1": 0.1}
+
+
+def test_our_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch):
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    scenario_file = tmp_path / "short_turn.toml"
+    scenario_file.write_text(short_turn(2.0))
+    ssp = export_ssp(load_scenario(scenario_file), tmp_path / "rover.ssp", fmu_dir=fmu_dir)
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet"]) == 0
+    assert main(["run", str(ssp), "--out", str(tmp_path / "ssp"), "--quiet"]) == 0
+    a = (tmp_path / "scenario" / "results.csv").read_text()
+    b = (tmp_path / "ssp" / "results.csv").read_text()
+    assert a.splitlines()[0] == b.splitlines()[0]  # the same columns
+    assert a == b  # and the same values, to the last digit
+    assert (tmp_path / "ssp" / "figures" / "trajectory.png").is_file()
+
+
+def _ssd(components: str, connections: str, experiment: str = '<ssd:DefaultExperiment startTime="0" stopTime="2.0"/>') -> str:
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    version="1.0" name="two_masses">
+  <ssd:System name="two_masses">
+    <ssd:Elements>{components}</ssd:Elements>
+    <ssd:Connections>{connections}</ssd:Connections>
+  </ssd:System>
+  {experiment}
+</ssd:SystemStructureDescription>"""
+
+
+_COMPONENTS = """
+      <ssd:Component name="mass1" source="resources/Mass.fmu">
+        <ssd:ParameterBindings><ssd:ParameterBinding source="resources/mass1.ssv"/></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="mass2" source="resources/Mass.fmu">
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="m2"><ssv:Parameters>
+            <ssv:Parameter name="m"><ssv:Real value="2.0"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="spring" source="resources/Coupling.fmu">
+        <ssd:ParameterBindings><ssd:ParameterBinding source="resources/spring.ssv"/></ssd:ParameterBindings>
+      </ssd:Component>"""
+
+
+def _connection(a: str, b: str) -> str:
+    (ea, ca), (eb, cb) = a.split("."), b.split(".")
+    return f'<ssd:Connection startElement="{ea}" startConnector="{ca}" endElement="{eb}" endConnector="{cb}"/>'
+
+
+_CONNECTIONS = "".join(_connection(a, b) for a, b in (
+    ("mass1.x", "spring.x1"), ("mass1.v", "spring.v1"), ("mass2.x", "spring.x2"), ("mass2.v", "spring.v2"),
+    ("spring.F1", "mass1.F"), ("spring.F2", "mass2.F")))
+
+
+def _ssv(values: dict[str, float]) -> str:
+    rows = "".join(f'<ssv:Parameter name="{k}"><ssv:Real value="{v!r}"/></ssv:Parameter>' for k, v in values.items())
+    return ('<?xml version="1.0" encoding="UTF-8"?><ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+            f'version="1.0" name="set"><ssv:Parameters>{rows}</ssv:Parameters></ssv:ParameterSet>')
+
+
+@pytest.fixture(scope="module")
+def toy_fmus(tmp_path_factory):
+    return build_toy_units(tmp_path_factory.mktemp("toy"))
+
+
+def _archive(path: Path, toy_fmus, ssd: str, extra: dict[str, str] | None = None, skip: tuple[str, ...] = ()) -> Path:
+    mass, coupling, _ = toy_fmus
+    files = {"SystemStructure.ssd": ssd, "resources/mass1.ssv": _ssv({"m": 1.0, "k0": 20.0, "x0": 0.1}),
+             "resources/spring.ssv": _ssv({"k": 50.0, "c": 2.0}), **(extra or {})}
+    with zipfile.ZipFile(path, "w") as z:
+        for name, text in files.items():
+            if name not in skip:
+                z.writestr(name, text)
+        for fmu in (mass, coupling):
+            if f"resources/{fmu.name}" not in skip:
+                z.write(fmu, f"resources/{fmu.name}")
+    return path
+
+
+def test_a_third_party_ssp_runs(toy_fmus, tmp_path):
+    ssp = _archive(tmp_path / "toy.ssp", toy_fmus, _ssd(_COMPONENTS, _CONNECTIONS))
+    assert main(["run", str(ssp), "--step", "0.001", "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    result = RunResult.from_csv(tmp_path / "out" / "results.csv")
+    assert {"mass1.x", "mass2.v", "spring.F1"} <= set(result.names())  # every output, as element.connector
+    exact = np.array([exact_solution(t, **TOY) for t in result.time])
+    assert result.time[-1] == pytest.approx(2.0)
+    assert np.abs(result["mass1.x"] - exact[:, 0]).max() < 1e-4 and np.abs(result["mass2.x"] - exact[:, 2]).max() < 1e-4
+
+
+MALFORMED = {
+    "missing resource": (dict(skip=("resources/Coupling.fmu",)), "SystemStructure.ssd: Component 'spring': source 'resources/Coupling.fmu' is missing"),
+    "unknown variable": (dict(ssd=_ssd(_COMPONENTS, _CONNECTIONS + _connection("mass1.position", "spring.k"))),
+                         "connection mass1.position -> spring.k: mass1 (Mass.fmu) has no variable 'position'"),
+    "incompatible units": (dict(ssd=_ssd(_COMPONENTS, _CONNECTIONS.replace(_connection("spring.F2", "mass2.F"), _connection("mass1.v", "mass2.F")))),
+                           "connection mass1.v -> mass2.F: unit 'm/s' of mass1.v is incompatible with 'N' of mass2.F"),
+    "algebraic loop": ({}, "algebraic loop of direct-feedthrough outputs: "),
+    "bad XML": (dict(ssd="<ssd:SystemStructureDescription"), "SystemStructure.ssd: not well-formed XML"),
+    "escaping entry": (dict(extra={"../outside.txt": "x"}), "archive entry '../outside.txt' would be written outside the extraction folder"),
+    "nested system": (dict(ssd=_ssd('<ssd:System name="inner"/>', "")), "System 'inner': nested systems and System elements are not supported"),
+    "system connector": (dict(ssd=_ssd(_COMPONENTS, '<ssd:Connection startConnector="a" endElement="mass1" endConnector="F"/>')),
+                         "connections to the system's own connectors are not supported"),
+}
+
+
+@pytest.mark.parametrize("case", list(MALFORMED))
+def test_a_malformed_ssp_stops_with_one_line(case, toy_fmus, tmp_path, capsys):
+    kwargs, expected = MALFORMED[case]
+    ssd = kwargs.pop("ssd", _ssd(_COMPONENTS, _CONNECTIONS))
+    if case == "algebraic loop":  # two gains feeding each other
+        ssd = _ssd('<ssd:Component name="a" source="resources/Gain.fmu"/><ssd:Component name="b" source="resources/Gain.fmu"/>',
+                   _connection("a.y", "b.u") + _connection("b.y", "a.u"))
+        path = tmp_path / "bad.ssp"
+        with zipfile.ZipFile(path, "w") as z:
+            z.writestr("SystemStructure.ssd", ssd)
+            z.write(toy_fmus[2], "resources/Gain.fmu")
+    else:
+        path = _archive(tmp_path / "bad.ssp", toy_fmus, ssd, **kwargs)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--step", "0.01", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err and expected in err, err
+    assert not (out / "results.csv").exists()
+    assert not (tmp_path / "outside.txt").exists()
