@@ -6,10 +6,11 @@ s / wall s) and the microseconds per macro step of
 - our master running the built FMUs (and, from one instrumented run, the
   share of the wall time spent inside FMU calls, the rest being the master);
 - the monolithic reference solver;
-- libcosimpy (the Open Simulation Platform's master) running the same FMUs,
-  connections and step (steering switched by an override manipulator);
-- a floor: the same FMI calls per step as our master makes, on do-nothing
-  pythonfmu FMUs with the same ports;
+- libcosimpy (the Open Simulation Platform's master) running our SSP export
+  of the scenario (the same FMUs, connections, parameters and driver unit);
+- our master on do-nothing pythonfmu FMUs with the same variables, and a
+  floor: the same FMI calls, taken from our master's compiled plan, made on
+  them in a bare loop (the difference is the master's own cost);
 
 and the ratios between them, all measured in the same run.
 
@@ -24,10 +25,12 @@ import sys
 import tempfile
 import textwrap
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from orchestrator import fmi
+from orchestrator.apps.export import export_ssp
 from orchestrator.apps.scenario import load_scenario
 from orchestrator.rover.reference import simulate_reference
 from orchestrator.rover.run import run_cosimulation
@@ -55,7 +58,7 @@ class CallTimer:
         self._saved = {}
 
     def __enter__(self) -> CallTimer:
-        for cls in (fmi.Fmi2Instance, fmi.Fmi3Instance):
+        for cls in (fmi.instance.Fmi2Instance, fmi.instance.Fmi3Instance):
             for name in ("set_real", "get_real", "do_step"):
                 original = getattr(cls, name)
                 self._saved[(cls, name)] = original
@@ -84,140 +87,101 @@ def ours(scenario, fmu_dir: Path, step: float):
     return lambda: run_cosimulation(system, inputs, stop_time=scenario.duration, step_size=step, output_interval=scenario.output_interval)
 
 
-def libcosim_runner(scenario, fmu_dir: Path, step: float):
-    """The same FMUs, connections, parameters and step under libcosim."""
+def libcosim_runner(scenario, fmu_dir: Path, step: float, work: Path):
+    """The same system under libcosim: our SSP export of the scenario (the driver unit included)."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimManipulator import CosimManipulator
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    from orchestrator.fmi import FmuFile
 
     log_output_level(CosimLogLevel.ERROR)
-    system = scenario.system(fmu_dir)
-    inputs = scenario.inputs(system.rover)
-    n = system.n_wheels
-    chassis_md = FmuFile(fmu_dir / "Chassis.fmu")
-    wheel_md = FmuFile(fmu_dir / "WheelSuspension.fmu")
-    cvr = {k: v.value_reference for k, v in chassis_md.variables.items()}
-    wvr = {k: v.value_reference for k, v in wheel_md.variables.items()}
-    chassis_md.close()
-    wheel_md.close()
+    ssp = export_ssp(scenario, work / f"rover{scenario.n_wheels}.ssp", fmu_dir=fmu_dir)
 
     def run() -> None:
-        execution = CosimExecution.from_step_size(step_size=int(round(step * 1e9)))
-        manipulator = CosimManipulator.create_override()
-        execution.add_manipulator(manipulator=manipulator)
-        c = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmu_dir / "Chassis.fmu"), instance_name="chassis"))
-        wheels = [execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmu_dir / "WheelSuspension.fmu"), instance_name=f"wheel{i}"))
-                  for i in range(1, n + 1)]
-        for name, value in system.contract_parameters("chassis").items():
-            if name == "n_wheels":
-                execution.integer_initial_value(c, cvr[name], int(value))
-            else:
-                execution.real_initial_value(c, cvr[name], float(value))
-        torques, steers, _ = inputs.at(0.0)
-        for i, w in enumerate(wheels, start=1):
-            for name, value in system.contract_parameters(f"wheel{i}").items():
-                execution.real_initial_value(w, wvr[name], float(value))
-            execution.real_initial_value(w, wvr["torque"], torques[i - 1])
-            execution.real_initial_value(w, wvr["steer"], steers[i - 1])
-            links = [(c, cvr[f"wheel{i}.{h}"], w, wvr[h]) for h in ("hub_z", "hub_vz", "hub_vx", "hub_vy")]
-            links += [(w, wvr[f], c, cvr[f"wheel{i}.{f}"]) for f in ("Fx", "Fy", "Fz")]
-            for link in links:
-                if execution.connect_real_variables(*link) != 0:
-                    raise RuntimeError(f"libcosim refused the connection {link}")
-        edges = [*inputs.breakpoints(0.0, scenario.duration), scenario.duration]
-        for t in edges:
-            execution.simulate_until(target_time=int(round(t * 1e9)))
-            if t < scenario.duration:
-                torques, steers, _ = inputs.at(t)
-                for i, w in enumerate(wheels):
-                    manipulator.slave_real_values(w, [wvr["torque"], wvr["steer"]], [torques[i], steers[i]])
+        execution = CosimExecution.from_ssp_file(ssp_path=str(ssp), step_size=int(round(step * 1e9)))
+        if not execution.simulate_until(target_time=int(round(scenario.duration * 1e9))):
+            raise RuntimeError("libcosim stopped early")
 
     return run
 
 
 NULL_UNIT = '''
-from pythonfmu import Fmi2Causality, Fmi2Slave, Real
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+
+PORTS = {ports!r}
 
 
 class {name}(Fmi2Slave):
-    """Does nothing, with the ports of the rover's {kind} unit."""
+    """Does nothing, with the variables of the rover's {kind} unit."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for i in range({inputs}):
-            setattr(self, f"u{{i}}", 0.0)
-            self.register_variable(Real(f"u{{i}}", causality=Fmi2Causality.input))
-        for i in range({outputs}):
-            setattr(self, f"y{{i}}", 0.0)
-            self.register_variable(Real(f"y{{i}}", causality=Fmi2Causality.output))
+        self.values = {{}}
+        for name, causality, type_, variability in PORTS:
+            self.values[name] = "" if type_ == "String" else 0
+            kind = {{"Integer": Integer, "String": String}}.get(type_, Real)
+            self.register_variable(kind(name, causality=getattr(Fmi2Causality, causality), variability=getattr(Fmi2Variability, variability),
+                                        getter=lambda n=name: self.values[n], setter=lambda v, n=name: self.values.__setitem__(n, v)),
+                                   nested=False)
 
     def do_step(self, current_time, step_size):
         return True
 '''
 
 
-def floor_runner(n: int, step: float, duration: float, work: Path, every: int):
-    """The FMI calls our master makes per step, on do-nothing units of the same port counts."""
+def build_null_fmus(work: Path) -> Path:
+    """Do-nothing pythonfmu FMUs with the variables (names, causalities, dependencies) of the real units."""
     from pythonfmu.builder import FmuBuilder
 
-    from chassis_fmu.ports import PORTS as CHASSIS_PORTS
-    from wheel_fmu.ports import PORTS as WHEEL_PORTS
+    from fmu_common.ports import variability
+    from orchestrator.tools.build import KINDS, _ports_of, complete_model_description
 
-    paths = {}
-    for name, ports in (("NullChassis", CHASSIS_PORTS), ("NullWheel", WHEEL_PORTS)):
-        source = work / f"{name}.py"
-        n_in = sum(p.causality == "input" for p in ports)
-        n_out = sum(p.causality == "output" for p in ports)
-        work.mkdir(parents=True, exist_ok=True)
-        source.write_text(textwrap.dedent(NULL_UNIT.format(name=name, kind=name[4:], inputs=n_in, outputs=n_out)))
-        FmuBuilder.build_FMU(source, dest=work)
-        paths[name] = work / f"{name}.fmu"
+    work.mkdir(parents=True, exist_ok=True)
+    for kind in KINDS:
+        ports = _ports_of(kind)
+        table = [(p.name, p.causality, p.type, variability(p)) for p in ports]
+        source = work / f"{kind.model_identifier}.py"
+        source.write_text(textwrap.dedent(NULL_UNIT.format(name=kind.model_identifier, kind=kind.model_identifier, ports=table)))
+        raw = work / "raw" / f"{kind.model_identifier}.fmu"
+        raw.parent.mkdir(exist_ok=True)
+        FmuBuilder.build_FMU(source, dest=raw.parent)
+        with zipfile.ZipFile(raw) as src:
+            entries = {info.filename: src.read(info) for info in src.infolist() if not info.is_dir()}
+        entries["modelDescription.xml"] = complete_model_description(entries["modelDescription.xml"], ports, kind, "0" * 40)
+        with zipfile.ZipFile(work / f"{kind.model_identifier}.fmu", "w") as dst:
+            for name, data in entries.items():
+                dst.writestr(name, data)
+    return work
 
-    def run() -> None:
-        c_file = fmi.FmuFile(paths["NullChassis"])
-        w_file = fmi.FmuFile(paths["NullWheel"])
-        chassis = c_file.instantiate("chassis")
-        wheels = [w_file.instantiate(f"wheel{i}") for i in range(1, n + 1)]
-        for u in (chassis, *wheels):
-            u.setup(0.0, duration)
-            u.enter_initialization()
-            u.exit_initialization()
-        arr = fmi.vr_array
-        val = fmi.real_array
-        hub_vr, hub_v = arr(list(range(36, 36 + 4 * n))), val([0.0] * 4 * n)
-        force_vr, force_v = arr(list(range(3 * n))), val([0.0] * 3 * n)
-        extra_vr, extra_v = arr(list(range(84, 99))), val([0.0] * 15)
-        in_vr, in_v = arr(list(range(7))), val([0.0] * 7)
-        out3_vr, out3_v = arr(list(range(7, 10))), val([0.0] * 3)
-        out_vr, out_v = arr(list(range(7, 25))), val([0.0] * 18)
-        steps = int(round(duration / step))
-        for k in range(steps + 1):
-            t = k * step
-            record = k % every == 0
-            chassis.get_real(hub_vr, hub_v)
-            for w in wheels:
-                w.set_real(in_vr, in_v)
-                w.get_real(out_vr, out_v) if record else w.get_real(out3_vr, out3_v)
-            chassis.set_real(force_vr, force_v)
-            if record:
-                chassis.get_real(extra_vr, extra_v)
-            if k == steps:
-                break
-            for w in wheels:
-                w.set_real(in_vr, in_v)
-                w.do_step(t, step)
-                w.get_real(out3_vr, out3_v)
-            chassis.set_real(force_vr, force_v)
-            chassis.do_step(t, step)
-        for u in (chassis, *wheels):
-            u.terminate_and_free()
-        c_file.close()
-        w_file.close()
 
-    return run
+def null_runners(scenario, step: float, null_dir: Path):
+    """(our master on the do-nothing units, the bare FMI calls it makes on them): their difference is the master's own cost."""
+    from orchestrator.cosim import Execution
+    from orchestrator.rover.topology import rover_system
+
+    def ours_on_null() -> None:
+        run_cosimulation(scenario.system(null_dir), scenario.inputs(scenario.rover()), stop_time=scenario.duration, step_size=step,
+                         output_interval=scenario.output_interval)
+
+    def floor() -> None:
+        spec = scenario.system(null_dir)
+        rover = rover_system(spec, scenario.inputs(spec.rover))
+        with Execution(rover.system, files=rover.files) as ex:
+            ex.initialize()
+            alg = ex.algorithm
+            every = int(round((scenario.output_interval or step) / step))
+            stages = list(zip(alg._stages, alg._stage_instances))
+            for k in range(int(round(scenario.duration / step))):
+                t = k * step
+                for stage, inst in stages:
+                    if stage.set_inputs:
+                        inst.set_real(stage.vrs, stage.view)
+                    inst.do_step(t, step)
+                    if stage.read_ahead is not None:
+                        inst.get_real(stage.read_ahead.vrs, stage.read_ahead.view)
+                for kind, inst, vrs, view, _ in (alg._recording_plan if (k + 1) % every == 0 else alg._coupling_plan):
+                    (inst.get_real if kind == 0 else inst.set_real)(vrs, view)
+        rover.close()
+
+    return ours_on_null, floor
 
 
 @dataclass
@@ -231,6 +195,7 @@ class Row:
     calls: int
     reference: float
     libcosim: float | None
+    ours_null: float
     floor: float
 
 
@@ -242,11 +207,10 @@ def reference_runner(scenario):
     )
 
 
-def measure(n: int, args, fmu_dir: Path, work: Path) -> Row:
+def measure(n: int, args, fmu_dir: Path, work: Path, null_dir: Path) -> Row:
     scenario = load_scenario(SCENARIO, n_wheels=n)
     step = args.step or scenario.step_size
     steps = int(round(scenario.duration / step))
-    every = int(round((scenario.output_interval or step) / step))
     run = ours(scenario, fmu_dir, step)
     wall = median_time(run, args.repeats)
     with CallTimer() as timer:
@@ -257,11 +221,11 @@ def measure(n: int, args, fmu_dir: Path, work: Path) -> Row:
     lib = None
     if not args.no_libcosim:
         try:
-            lib = median_time(libcosim_runner(scenario, fmu_dir, step), args.repeats)
+            lib = median_time(libcosim_runner(scenario, fmu_dir, step, work), args.repeats)
         except ImportError as exc:
             print(f"libcosimpy not available ({exc}); pip install libcosimpy", file=sys.stderr)
-    floor = median_time(floor_runner(n, step, scenario.duration, work, every), args.repeats)
-    return Row(n, step, steps, scenario.duration, wall, timer.total / instrumented, timer.calls, reference, lib, floor)
+    ours_null, floor = (median_time(fn, args.repeats) for fn in null_runners(scenario, step, null_dir))
+    return Row(n, step, steps, scenario.duration, wall, timer.total / instrumented, timer.calls, reference, lib, ours_null, floor)
 
 
 def report(rows: list[Row], repeats: int) -> None:
@@ -272,15 +236,17 @@ def report(rows: list[Row], repeats: int) -> None:
         for who, seconds in (
             ("rover-cosim (our master, built FMUs)", r.ours),
             ("monolithic reference (Radau)", r.reference),
-            ("libcosimpy, same FMUs and step", r.libcosim),
-            ("floor: same FMI calls on do-nothing FMUs", r.floor),
+            ("libcosimpy, our SSP export, same step", r.libcosim),
+            ("our master on do-nothing FMUs with the same variables", r.ours_null),
+            ("floor: the same FMI calls on them, no master", r.floor),
         ):
             if seconds is not None:
                 print(f"| {r.n_wheels} | {r.step * 1e3:g} | {who} | {seconds:.3f} | {r.duration / seconds:.1f} | {seconds / r.steps * 1e6:.0f} |")
     print()
     for r in rows:
         print(f"N = {r.n_wheels}: {r.calls / r.steps:.0f} FMI calls per step; time inside FMU calls {r.inside_share:.0%}, "
-              f"in the master {1 - r.inside_share:.0%} (one instrumented run)")
+              f"in the master {1 - r.inside_share:.0%} (one instrumented run); the master's own cost "
+              f"{(r.ours_null - r.floor) / r.steps * 1e6:.0f} us per step (ours minus floor on do-nothing units)")
         ratios = [f"ours vs reference: {r.reference / r.ours:.2f}x faster"]
         if r.libcosim:
             ratios.append(f"ours vs libcosimpy: {r.libcosim / r.ours:.2f}x faster")
@@ -299,7 +265,8 @@ def main() -> None:
     if not fmus_up_to_date(fmu_dir):
         build_fmus(fmu_dir)
     with tempfile.TemporaryDirectory(prefix="rover_bench_") as tmp:
-        rows = [measure(n, args, fmu_dir, Path(tmp) / f"null{n}") for n in args.wheels]
+        null_dir = build_null_fmus(Path(tmp) / "null")
+        rows = [measure(n, args, fmu_dir, Path(tmp), null_dir) for n in args.wheels]
     report(rows, args.repeats)
 
 
