@@ -76,6 +76,17 @@ class _Stage:
     ahead_b: np.ndarray | None
     read_ahead: _Get | None  # its connected outputs after its step, into y_ahead
     view: ctypes.Array | None = None
+    ahead_identity: bool = True
+    ahead_at: slice | np.ndarray | None = None  # ``ahead`` as a slice where it is contiguous (cheaper than fancy indexing)
+    ahead_values: np.ndarray | None = None  # scratch
+
+    def __post_init__(self) -> None:
+        if self.ahead is not None:
+            self.ahead_identity = _is_identity(self.ahead_a, self.ahead_b)
+            first = int(self.ahead[0])
+            contiguous = np.array_equal(self.ahead, np.arange(first, first + len(self.ahead)))
+            self.ahead_at = slice(first, first + len(self.ahead)) if contiguous else self.ahead
+            self.ahead_values = np.zeros(len(self.ahead))
 
 
 class CouplingAlgorithm:
@@ -100,6 +111,7 @@ class CouplingAlgorithm:
         self._layout(bound)
         self.has_previous = False
         self.recorded_now = False
+        self._discrete_prev = np.zeros(0)
 
     # --- orders, per algorithm -------------------------------------------
     def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
@@ -295,19 +307,23 @@ class CouplingAlgorithm:
             np.add(u, tmp, out=p)
         else:
             np.copyto(p, u)
-        smooth = self.has_previous and bool(np.array_equal(u[self.discrete_positions], self.u_prev[self.discrete_positions]))
+        discrete = u.take(self.discrete_positions)
+        smooth = self.has_previous and bool(np.array_equal(discrete, self._discrete_prev))
+        self._discrete_prev = discrete
         for stage, inst in zip(self._stages, self._stage_instances):
             if stage.ahead is not None:
-                ahead = self.y_ahead[stage.ahead_sources] * stage.ahead_a + stage.ahead_b
-                now = u[stage.ahead]
+                at = stage.ahead_at
+                ahead = np.take(self.y_ahead, stage.ahead_sources, out=stage.ahead_values)
+                if not stage.ahead_identity:
+                    ahead *= stage.ahead_a
+                    ahead += stage.ahead_b
+                now = u[at]
+                held = now + ahead
                 if smooth:
-                    held = now + ahead
-                    held += now - self.ahead_prev[stage.ahead]
-                    held *= 0.5
-                else:
-                    held = (now + ahead) * 0.5
-                p[stage.ahead] = held
-                self.ahead_prev[stage.ahead] = ahead
+                    held += now - self.ahead_prev[at]
+                held *= 0.5
+                p[at] = held
+                self.ahead_prev[at] = ahead
             if stage.set_inputs:
                 inst.set_real(stage.vrs, stage.view)
             inst.do_step(t, h)
@@ -349,18 +365,20 @@ class CouplingAlgorithm:
                 j = int(np.flatnonzero(stage.ahead == k)[0])
                 c = next(c for c in self.bound.connections if (c.target.name, c.target_variable.name) == key)
                 stage.ahead_a[j], stage.ahead_b[j] = (c.a, c.b) if value is None else (0.0, float(value))
+                stage.ahead_identity = _is_identity(stage.ahead_a, stage.ahead_b)
         return True
 
     def state(self) -> dict:
         return {
             "y": self.y.copy(), "y_ahead": self.y_ahead.copy(), "u": self.u.copy(), "u_prev": self.u_prev.copy(),
-            "ahead_prev": self.ahead_prev.copy(), "has_previous": self.has_previous,
+            "ahead_prev": self.ahead_prev.copy(), "has_previous": self.has_previous, "discrete_prev": self._discrete_prev.copy(),
         }
 
     def restore(self, state: dict) -> None:
         for name in ("y", "y_ahead", "u", "u_prev", "ahead_prev"):
             np.copyto(getattr(self, name), state[name])
         self.has_previous = state["has_previous"]
+        self._discrete_prev = state["discrete_prev"].copy()
         self.recorded_now = False
 
 
