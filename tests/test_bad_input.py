@@ -94,6 +94,20 @@ def test_a_foreign_fmu_lacking_ports_fails_pre_flight(fmu_dir, tmp_path, capsys,
     assert not (tmp_path / "out" / "results.csv").exists()
 
 
+@pytest.mark.parametrize("unit, parameter, expected", [
+    ("2", "soil.friction_angel", "event at 15 s: wheel2 (WheelSuspension.fmu) has no parameter 'soil.friction_angel'"),
+    ('"chassis"', "n_wheels", "event at 15 s: chassis parameter 'n_wheels' is fixed, not tunable"),
+])
+def test_a_bad_parameter_event_fails_before_the_first_step(fmu_dir, tmp_path, capsys, monkeypatch, unit, parameter, expected):
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    f = tmp_path / "bad.toml"
+    f.write_text(BASE + f'\n[[events]]\ntime = 15.0\nunit = {unit}\nparameter = "{parameter}"\nvalue = 6\n')
+    assert main(["run", str(f), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expected in err, err
+    assert not (tmp_path / "out" / "results.csv").exists()  # found before anything ran
+
+
 def test_no_traceback_from_the_command_line(tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text(edit("wheels = 6", "wheels = 7"))

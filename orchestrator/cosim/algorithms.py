@@ -217,10 +217,10 @@ class CouplingAlgorithm:
 
         # signals: where each recorded value sits, and its conversion
         self.signal_names = [s.name for s in bound.signals]
-        in_u = [s.is_input and (s.unit.name, s.variable.name) in self.u_pos for s in bound.signals]
-        self._sig_from_u = np.array(in_u, dtype=bool)
-        self._sig_index = np.array([(self.u_pos if from_u else self.y_pos)[(s.unit.name, s.variable.name)]
-                                    for s, from_u in zip(bound.signals, in_u)], dtype=np.intp)
+        # positions in y followed by u (the recorded inputs are the values their connections set)
+        self._yu = np.zeros(n_y + n_u)
+        self._sig_index = np.array([n_y + self.u_pos[key] if s.is_input and key in self.u_pos else self.y_pos[key]
+                                    for s in bound.signals for key in [(s.unit.name, s.variable.name)]], dtype=np.intp)
         self._sig_a = np.array([s.a for s in bound.signals])
         self._sig_b = np.array([s.b for s in bound.signals])
         self._sig_identity = _is_identity(self._sig_a, self._sig_b)
@@ -288,10 +288,8 @@ class CouplingAlgorithm:
             if kind == 0:
                 inst.get_real(vrs, view)
             else:
-                if op.identity:
-                    np.take(y, op.sources, out=op.target)
-                else:
-                    np.take(y, op.sources, out=op.target)
+                y.take(op.sources, out=op.target)
+                if not op.identity:
                     op.target *= op.a
                     op.target += op.b
                 inst.set_real(vrs, view)
@@ -313,7 +311,7 @@ class CouplingAlgorithm:
         for stage, inst in zip(self._stages, self._stage_instances):
             if stage.ahead is not None:
                 at = stage.ahead_at
-                ahead = np.take(self.y_ahead, stage.ahead_sources, out=stage.ahead_values)
+                ahead = self.y_ahead.take(stage.ahead_sources, out=stage.ahead_values)
                 if not stage.ahead_identity:
                     ahead *= stage.ahead_a
                     ahead += stage.ahead_b
@@ -338,11 +336,7 @@ class CouplingAlgorithm:
             for inst, vrs, view in self._lazy_reads:
                 inst.get_real(vrs, view)
             self.recorded_now = True
-        row = self.row
-        from_u = self._sig_from_u
-        row[~from_u] = self.y[self._sig_index[~from_u]]
-        if from_u.any():
-            row[from_u] = self.u[self._sig_index[from_u]]
+        row = np.concatenate((self.y, self.u), out=self._yu).take(self._sig_index, out=self.row)
         if not self._sig_identity:
             row *= self._sig_a
             row += self._sig_b

@@ -140,7 +140,9 @@ class Execution:
         self.time = t
         for m in self.manipulators:
             m.apply(self, t)
-        recording = any(o.wants(t) for o in self.observers)
+        recording = False
+        for o in self.observers:
+            recording = o.wants(t) or recording
         self.algorithm.exchange(recording)
         for o in self.observers:
             o.observe(self, t)

@@ -74,15 +74,17 @@ class Recorder:
         self.times: list[float] = []
         self.rows: list[np.ndarray] = []
         self.last_time: float | None = None
+        self._wanted: tuple[float | None, bool] = (None, False)
 
     def wants(self, t: float) -> bool:
         if self.interval is None:
             return True
         x = (t - self.start_time) / self.interval
-        return abs(x - round(x)) < 1e-9
+        self._wanted = t, abs(x - round(x)) < 1e-9
+        return self._wanted[1]
 
     def observe(self, execution, t: float) -> None:
-        if self.wants(t):
+        if (self._wanted[1] if self._wanted[0] == t else self.wants(t)):
             self.record(execution, t)
 
     def record(self, execution, t: float) -> None:
@@ -141,14 +143,18 @@ class SignalGuard:
                     limit = min(limit, b.limit)
             limits.append(limit / abs(execution.bound.unit(unit).variable(variable).factor))  # bounds are in SI
         self.limits = np.array(limits)
-        self.instances = execution.instances
+        self._values = np.zeros(len(limits))
+        self._magnitude = np.zeros(len(limits))
+        self._within = np.zeros(len(limits), dtype=bool)
 
     def wants(self, t: float) -> bool:
         return False
 
     def observe(self, execution, t: float) -> None:
-        values = execution.algorithm.y[self.positions]
-        if np.all(np.abs(values) <= self.limits):
+        y = execution.algorithm.y
+        values = y.take(self.positions, out=self._values)
+        np.abs(values, out=self._magnitude)
+        if np.less_equal(self._magnitude, self.limits, out=self._within).all():  # NaN compares False
             return
         # the first non-finite value, else the one furthest beyond its bound: the likeliest culprit
         ratio = np.where(np.isfinite(values), np.abs(values) / self.limits, np.inf)

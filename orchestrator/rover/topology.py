@@ -142,18 +142,18 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
     return fmus
 
 
-def _wanted_ports(spec: SystemSpec, name: str, fmu: FmuFile, record_diagnostics: bool) -> list[tuple[str, str, bool]]:
-    """(contract port, causality, required) of unit ``name``."""
+def contract_port_list(name: str, n: int, *, diagnostics: bool = True) -> list[tuple[str, str, bool]]:
+    """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the optional outputs too."""
     contract = contract_ports(name)
-    n = spec.n_wheels
     if name == CHASSIS:
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
         wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
         return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
     if name == DRIVER:
         return [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
-    wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS] + [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
-    if record_diagnostics:
+    wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS] + [("terrain_z", "input", False)]
+    wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
+    if diagnostics:
         wanted += [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
     return wanted
 
@@ -193,7 +193,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         if fmu is None:
             continue
         found: dict[str, Port] = {}
-        for port_name, causality, required in _wanted_ports(spec, name, fmu, record_diagnostics):
+        for port_name, causality, required in contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics):
             mapping = unit_spec.mapping(port_name)
             if not required and mapping.variable not in fmu.variables:
                 continue  # optional ports the unit lacks are skipped

@@ -49,10 +49,8 @@ def unit_kind(fmu: FmuFile) -> str | None:
 
 
 def contract_checks(fmu: FmuFile) -> Check:
-    from chassis_fmu.ports import HUB_OUTPUTS
-
-    from ..rover.spec import REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, PortMapping, contract_ports
-    from ..rover.topology import resolve_port
+    from ..rover.spec import PortMapping, contract_ports
+    from ..rover.topology import contract_port_list, resolve_port
 
     kind = unit_kind(fmu)
     if kind is None:
@@ -62,17 +60,10 @@ def contract_checks(fmu: FmuFile) -> Check:
     problems: list[str] = []
     name = "chassis" if kind == "chassis" else "wheel1"
     contract = contract_ports(name)
-    if kind == "chassis":
-        n = 4
-        while f"wheel{n + 2}.hub_z" in fmu.variables:
-            n += 2
-        wanted = [(f"wheel{i}.{f}", "input") for i in range(1, n + 1) for f in ("Fx", "Fy", "Fz")]
-        wanted += [(f"wheel{i}.{h}", "output") for i in range(1, n + 1) for h in HUB_OUTPUTS]
-        wanted += [(p.name, "output") for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
-    else:
-        wanted = [(p, "input") for p in REQUIRED_WHEEL_INPUTS] + [(p, "output") for p in REQUIRED_WHEEL_OUTPUTS]
-        wanted += [(p.name, p.causality) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
-        wanted += [("terrain_z", "input")]
+    n = 4
+    while kind == "chassis" and f"wheel{n + 2}.hub_z" in fmu.variables:
+        n += 2
+    wanted = [(port, causality) for port, causality, _ in contract_port_list(name, n)]
     for port, causality in wanted:
         resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
