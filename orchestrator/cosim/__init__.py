@@ -1,4 +1,4 @@
-"""The generic co-simulation engine: it knows FMI and graphs, never rovers.
+"""The generic co-simulation engine: it knows FMI and graphs, nothing of the systems it runs.
 
 A :class:`System` of units and connections is bound to its FMUs (every
 problem reported before anything runs), compiled by a coupling algorithm

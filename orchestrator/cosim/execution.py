@@ -3,7 +3,7 @@
     execution = Execution(system, observers=[...], manipulators=[...])
     execution.initialize()            # instantiate, parameters, initial exchange at t0
     execution.step_until(10.0, 0.005) # or execution.step(h) as often as wanted
-    execution.value("chassis", "X")
+    execution.value("mass1", "x")
     execution.terminate()
 
 Each step is a dozen lines: the algorithm steps every unit from t to t + h,

@@ -1,4 +1,4 @@
-"""Time series of a run: ``time`` plus named signals (``chassis.X``, ``wheel3.slip``, ...)."""
+"""Time series of a run: ``time`` plus named signals (``unit.variable``, or the system's own names)."""
 
 from __future__ import annotations
 
@@ -19,12 +19,6 @@ class RunResult:
             return self.signals[name]
         except KeyError:
             raise KeyError(f"no signal {name!r}; recorded: {', '.join(sorted(self.signals))}") from None
-
-    def wheel(self, index: int, variable: str) -> np.ndarray:
-        return self[f"wheel{index}.{variable}"]
-
-    def chassis(self, variable: str) -> np.ndarray:
-        return self[f"chassis.{variable}"]
 
     def at(self, name: str, t: float) -> float:
         """Linearly interpolated value of signal ``name`` at time ``t``."""

@@ -68,7 +68,7 @@ def simulate(
 
     ``output_interval`` (a multiple of the step; default every step) sets how
     often the system's signals are recorded, ``record`` keeps those matching
-    any of its patterns (``chassis.*``). With ``csv_path`` the rows are
+    any of its patterns (``mass*.x``). With ``csv_path`` the rows are
     written as the run goes; with ``keep_in_memory=False`` too they are only
     written there. ``on_step(t)`` is called after each step with the time
     reached (its exceptions stop the run like any failure). The result's metadata holds the FMUs (path and sha256),
