@@ -70,7 +70,7 @@ def test_jacobi_and_hold_options_run_and_stay_close(fmu_dir):
 def test_recording_subset_interval_and_csv(fmu_dir, tmp_path):
     system, inputs = _front_steer(fmu_dir)
     csv = tmp_path / "run.csv"
-    res = run_cosimulation(system, inputs, stop_time=2.0, step_size=0.005, output_interval=0.05, record=["chassis.*", "wheel*.slip"], csv_path=csv)
+    res = run_cosimulation(system, inputs, stop_time=2.0, step_size=0.005, output_interval=0.05, record=["chassis.*", "wheel*.slip"], output_path=csv)
     assert len(res.time) == 41 and res.time[-1] == pytest.approx(2.0)
     assert set(res.names()) == {n for n in res.names() if n.startswith("chassis.") or n.endswith(".slip")}
     assert "wheel6.slip" in res.names() and "wheel1.Fx" not in res.names()
@@ -135,7 +135,7 @@ def test_an_explicit_port_map_scale(fmu_dir, tmp_path):
 def _problems(system, inputs, tmp_path):
     csv = tmp_path / "never.csv"
     with pytest.raises(ConfigurationError) as info:
-        run_cosimulation(system, inputs, stop_time=1.0, csv_path=csv)
+        run_cosimulation(system, inputs, stop_time=1.0, output_path=csv)
     assert not csv.exists()  # nothing stepped, nothing written
     return str(info.value)
 

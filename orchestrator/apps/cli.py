@@ -48,7 +48,7 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
     try:
-        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet)
+        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force)
     except (ConfigurationError, FmuError) as exc:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
@@ -173,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--stop", type=float, help="stop time [s] of an SSP archive's run (default: its DefaultExperiment)")
     run.add_argument("--reference", action="store_true", help="solve the monolithic reference instead of co-simulating the FMUs")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.set_defaults(handler=_run)
 
     compare = sub.add_parser("compare", help="overlay runs and print their key figures side by side")

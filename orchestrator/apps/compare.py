@@ -6,18 +6,24 @@ import json
 from pathlib import Path
 
 from ..cosim.results import RunResult
-from ..rover.figures import plot_comparison
+from ..rover.figures import FIGURE_POINTS, plot_comparison
+
+
+def results_file(folder: Path) -> Path | None:
+    """The results of a run folder: results.csv or results.parquet."""
+    return next((f for f in (folder / "results.csv", folder / "results.parquet") if f.is_file()), None)
 
 
 def load_run(folder: Path) -> tuple[str, RunResult, int, dict]:
     summary_path = folder / "summary.json"
-    csv = folder / "results.csv"
-    if not summary_path.is_file() or not csv.is_file():
-        raise ValueError(f"{folder}: not a run folder (expected summary.json and results.csv)")
+    results = results_file(folder)
+    if not summary_path.is_file() or results is None:
+        raise ValueError(f"{folder}: not a run folder (expected summary.json and results.csv or results.parquet)")
     summary = json.loads(summary_path.read_text())
-    n = int(summary["scenario"]["n_wheels"])
+    result = RunResult.from_file(results, max_points=FIGURE_POINTS)
+    n = summary["scenario"].get("n_wheels") or sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
     label = f"{summary['scenario']['name']} ({n} wheels)"
-    return label, RunResult.from_csv(csv), n, summary
+    return label, result, int(n), summary
 
 
 def compare_runs(folders: list[Path], out_dir: Path) -> str:

@@ -12,10 +12,11 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
-from ..cosim import ConfigurationError, CoSimulationError, RunResult, simulate
+from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResult, simulate
+from ..cosim.run import MAX_STEPS
 from ..fmi import FmuError
-from ..rover.figures import plot_run
-from ..rover.key_figures import key_figures
+from ..rover.figures import FIGURE_POINTS, plot_run
+from ..rover.key_figures import KeyFigures, key_figures
 from ..rover.reference import simulate_reference
 from ..rover.run import run_cosimulation
 from ..rover.spec import default_fmu_dir
@@ -74,12 +75,20 @@ def run_scenario(
     progress: bool = True,
     figures: bool = True,
     log=print,
+    force: bool = False,
 ) -> RunOutcome:
-    """Run ``scenario`` and write ``results.csv``, ``summary.json`` and ``figures/`` into ``out_dir``.
+    """Run ``scenario`` and write ``results.csv`` (or ``results.parquet``), ``summary.json`` and
+    ``figures/`` into ``out_dir``.
 
-    The summary is written whatever happens: a failed run is marked
-    ``status = "failed"`` with its reason, and the CSV holds every step up to
-    the failure.
+    The samples are streamed to the file and held nowhere else: the key
+    figures are accumulated as the run goes and the figures drawn from the
+    file afterwards, decimated to at most ``FIGURE_POINTS`` samples per
+    signal (``orchestrator.rover.figures``), so memory stays flat whatever the
+    duration. A run of more than ``MAX_STEPS`` steps
+    (``orchestrator.cosim.run``), or whose output would not fit on the disk,
+    is refused before its first step unless ``force``. The summary is written
+    whatever happens: a failed run is marked ``status = "failed"`` with its
+    reason, and the file holds every step up to the failure.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -95,7 +104,7 @@ def run_scenario(
         "step_size": scenario.step_size,
         "stop_time": scenario.duration,
     }
-    csv = out / "results.csv"
+    csv = out / f"results.{scenario.record_format}"
     system = scenario.system(fmu_dir)
     inputs = scenario.inputs(system.rover)
     result: RunResult | None = None
@@ -116,18 +125,26 @@ def run_scenario(
         else:
             if system.chassis.fmu is None or any(w.fmu is None for w in system.wheels):
                 ensure_fmus(fmu_dir, log)
-            result = run_cosimulation(
-                system, inputs, stop_time=scenario.duration, step_size=scenario.step_size, output_interval=scenario.output_interval,
-                coupling=scenario.coupling, extrapolation=scenario.extrapolation, events=scenario.parameter_events(),
-                record=scenario.record, csv_path=csv, progress=progress,
-            )
-            summary["steps"] = result.metadata.get("steps")
-            summary["fmus"] = result.metadata.get("fmus")
-            summary["skipped_parameters"] = result.metadata.get("skipped_parameters")
+            accumulated = KeyFigures(scenario.n_wheels)
+            try:
+                done = run_cosimulation(
+                    system, inputs, stop_time=scenario.duration, step_size=scenario.step_size, output_interval=scenario.output_interval,
+                    coupling=scenario.coupling, extrapolation=scenario.extrapolation, events=scenario.parameter_events(),
+                    record=scenario.record, output_path=csv, progress=progress, keep_in_memory=False, consumers=[accumulated],
+                    max_steps=None if force else MAX_STEPS, check_disk=not force,
+                )
+            except RunawayError as exc:
+                raise ScenarioError(scenario.file, "run.duration, run.step, run.output_interval",
+                                    f"{exc}; change them or pass --force") from None
+            finally:
+                summary["key_figures"] = accumulated.figures()
+            summary.update(steps=done.metadata.get("steps"), fmus=done.metadata.get("fmus"),
+                           skipped_parameters=done.metadata.get("skipped_parameters"))
+            result = RunResult.from_file(csv, max_points=FIGURE_POINTS)
     except CoSimulationError as exc:
         status, reason = "failed", str(exc)
-        result = exc.result
-        summary["fmus"] = result.metadata.get("fmus")
+        summary["fmus"] = exc.result.metadata.get("fmus")
+        result = RunResult.from_file(csv, max_points=FIGURE_POINTS) if csv.is_file() else exc.result
     except (ScenarioError, ConfigurationError, FmuError):
         raise  # found before the first step: nothing was computed
     except KeyboardInterrupt:
@@ -138,13 +155,14 @@ def run_scenario(
     return _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
 
 
+
 def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status: str, reason: str | None, duration: float,
             figures: bool, n_wheels: int | None) -> RunOutcome:
     """Complete and write the summary, draw the figures of a rover run."""
     wall = summary["wall_time_s"]
     summary.update(status=status, reason=reason, real_time_factor=duration / wall if status == "ok" and wall > 0 else None)
     if result is not None:
-        if n_wheels is not None:
+        if n_wheels is not None and "key_figures" not in summary:
             summary["key_figures"] = key_figures(result, n_wheels)
         summary["recorded_until"] = float(result.time[-1]) if len(result.time) else None
     _write_json(out / "summary.json", summary)
@@ -176,11 +194,13 @@ def run_ssp(
         t0 = wallclock.perf_counter()
         try:
             result = simulate(archive.system, stop_time=stop, step_size=step, start_time=archive.start_time, output_interval=interval,
-                              csv_path=out / "results.csv", progress=progress)
+                              output_path=out / "results.csv", progress=progress)
             status, reason = "ok", None
             summary.update(steps=result.metadata["steps"], fmus=result.metadata["fmus"])
         except ConfigurationError as exc:
             raise ConfigurationError([f"{path}: {p}" for p in exc.problems]) from None
+        except RunawayError as exc:
+            raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: {exc}; give a shorter --stop or a longer --step") from None
         except CoSimulationError as exc:
             result, status, reason = exc.result, "failed", str(exc)
         summary["wall_time_s"] = wallclock.perf_counter() - t0

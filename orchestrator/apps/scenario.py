@@ -33,6 +33,7 @@ KINDS = ("maneuver", "static")
 DRIVES = ("AWD", "FWD", "RWD")
 STEERINGS = ("front", "double", "none")
 TORQUE_UNITS = ("T_min", "N.m")
+RECORD_FORMATS = ("csv", "parquet")
 KMH = 1.0 / 3.6
 
 _CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "x_front", "x_rear",
@@ -176,6 +177,7 @@ class Scenario:
     steer: Schedule = field(default_factory=Schedule)
     events: tuple[dict[str, Any], ...] = ()
     record: tuple[str, ...] | None = None
+    record_format: str = "csv"
     static_wheels: tuple[int, ...] = (4, 6, 8)
 
     def as_dict(self) -> dict[str, Any]:
@@ -191,7 +193,7 @@ class Scenario:
                        "interpolation": self.torque.interpolation},
             "steer": {"times": list(self.steer.times), "values_deg": [math.degrees(v) for v in self.steer.values],
                       "interpolation": self.steer.interpolation},
-            "events": list(self.events), "record": list(self.record) if self.record else None,
+            "events": list(self.events), "record": list(self.record) if self.record else None, "record_format": self.record_format,
             "static_wheels": list(self.static_wheels),
         }
 
@@ -487,10 +489,12 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
         if not isinstance(signals, list) or not all(isinstance(s, str) for s in signals) or not signals:
             raise record_table.error("signals", f"expected a non-empty list of signal names or patterns, got {signals!r}")
         record = tuple(signals)
+    record_format = record_table.string("format", "csv", choices=RECORD_FORMATS)
     record_table.done()
     top.done()
 
     return Scenario(
         file, name, description, kind, wheels, duration, step, output_interval, coupling, extrapolation, initial_speed, drive,
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
+        record_format=record_format,
     )

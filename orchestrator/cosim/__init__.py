@@ -13,11 +13,11 @@ from .execution import Execution, ExecutionState
 from .manipulators import InputOverride, ParameterEvent, ParameterEvents
 from .observers import CsvRecorder, Progress, Recorder, SignalError, SignalGuard
 from .results import RunResult
-from .run import CoSimulationError, simulate
+from .run import CoSimulationError, RunawayError, simulate
 from .system import Bound, ConfigurationError, Connection, Signal, System, Unit
 
 __all__ = [
     "Bound", "ConfigurationError", "Connection", "CoSimulationError", "CsvRecorder", "Execution", "ExecutionState", "InputOverride",
-    "ParameterEvent", "ParameterEvents", "Progress", "Recorder", "RunResult", "Signal", "SignalError", "SignalGuard", "System", "Unit",
-    "simulate",
+    "ParameterEvent", "ParameterEvents", "Progress", "Recorder", "RunResult", "RunawayError", "Signal", "SignalError", "SignalGuard",
+    "System", "Unit", "simulate",
 ]

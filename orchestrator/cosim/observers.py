@@ -53,16 +53,69 @@ class CsvRecorder:
             self._file.close()
 
 
+class ParquetRecorder:
+    """The same columns as Apache Parquet (pyarrow), one row group per ``group_rows`` rows, flushed
+    as the CSV is, so a run that dies keeps what it computed up to its last row group."""
+
+    def __init__(self, path: str | Path, names: Sequence[str], *, group_rows: int = 4096, flush_interval: float = 1.0) -> None:
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise ValueError("the parquet format needs pyarrow: pip install 'rover-cosim[parquet]'") from None
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._pa = pa
+        self._schema = pa.schema([(n, pa.float64()) for n in ["time", *names]])
+        self._writer = pq.ParquetWriter(str(self.path), self._schema)
+        self._rows: list[Sequence[float]] = []
+        self._group_rows = group_rows
+        self._flush_interval = flush_interval
+        self._last_flush = wallclock.monotonic()
+
+    def write(self, t: float, values: Sequence[float]) -> None:
+        self._rows.append((t, *values))
+        if len(self._rows) >= self._group_rows or (len(self._rows) % 256 == 0 and wallclock.monotonic() - self._last_flush >= self._flush_interval):
+            self.flush()
+
+    def flush(self) -> None:
+        if self._rows:
+            columns = list(zip(*self._rows))
+            self._writer.write_table(self._pa.table([self._pa.array(c, self._pa.float64()) for c in columns], schema=self._schema))
+            self._rows.clear()
+        self._last_flush = wallclock.monotonic()
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self.flush()
+            self._writer.close()
+            self._writer = None
+
+
+WRITERS = {".csv": CsvRecorder, ".parquet": ParquetRecorder}
+
+
+def writer_for(path: str | Path, names: Sequence[str]):
+    """The streaming writer of ``path`` by its suffix (.csv or .parquet)."""
+    suffix = Path(path).suffix
+    if suffix not in WRITERS:
+        raise ValueError(f"{path}: results are written as {' or '.join(WRITERS)}, not {suffix!r}")
+    return WRITERS[suffix](path, names)
+
+
 class Recorder:
     """Records the execution's signals at every multiple of ``interval`` [s] from ``start_time``
-    (every exchange when None), in memory and/or streamed to ``csv_path``.
+    (every exchange when None), in memory and/or streamed to ``path`` (.csv or .parquet), and
+    hands every row to ``consumers`` (``start(names)``, then ``add(t, row)``), which can
+    accumulate figures of a run held nowhere in memory.
 
     :meth:`finish` records the final time too, so a run's last state is always kept.
     """
 
     def __init__(
         self, names: Sequence[str], *, interval: float | None = None, start_time: float = 0.0,
-        csv_path: str | Path | None = None, keep_in_memory: bool = True, select: Sequence[str] | None = None,
+        path: str | Path | None = None, keep_in_memory: bool = True, select: Sequence[str] | None = None,
+        consumers: Sequence = (),
     ) -> None:
         self.keep = list(range(len(names))) if select is None else [j for j, n in enumerate(names) if any(fnmatch.fnmatchcase(n, p) for p in select)]
         self.names = [names[j] for j in self.keep]
@@ -70,7 +123,10 @@ class Recorder:
         self.interval = interval
         self.start_time = start_time
         self.keep_in_memory = keep_in_memory
-        self.csv = CsvRecorder(csv_path, self.names) if csv_path is not None else None
+        self.writer = writer_for(path, self.names) if path is not None else None
+        self.consumers = list(consumers)
+        for c in self.consumers:
+            c.start(self.names)
         self.times: list[float] = []
         self.rows: list[np.ndarray] = []
         self.last_time: float | None = None
@@ -97,8 +153,10 @@ class Recorder:
         if self.keep_in_memory:
             self.times.append(t)
             self.rows.append(values.copy())
-        if self.csv is not None:
-            self.csv.write(t, values.tolist())
+        if self.writer is not None:
+            self.writer.write(t, values.tolist())
+        for c in self.consumers:
+            c.add(t, values)
         self.last_time = t
 
     def finish(self, execution) -> None:
@@ -108,8 +166,8 @@ class Recorder:
         self.close()
 
     def close(self) -> None:
-        if self.csv is not None:
-            self.csv.close()
+        if self.writer is not None:
+            self.writer.close()
 
     def result(self, metadata: dict | None = None) -> RunResult:
         data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.names))

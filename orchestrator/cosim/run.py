@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import shutil
 import signal
 import threading
 import time as wallclock
@@ -21,6 +22,14 @@ from .execution import Execution, Manipulator
 from .observers import Progress, Recorder, SignalError, SignalGuard
 from .results import RunResult
 from .system import System
+
+MAX_STEPS = 10**8  # beyond this a run is refused unless forced: hours of wall time per 1e7 steps
+BYTES_PER_CSV_VALUE = 22  # what repr() of a double and its comma take, on average
+BYTES_PER_PARQUET_VALUE = 8
+
+
+class RunawayError(ValueError):
+    """A run refused before its first step: too many steps, or more output than the disk holds."""
 
 
 class CoSimulationError(RuntimeError):
@@ -58,33 +67,48 @@ def simulate(
     predictor: str = "linear",
     manipulators: Sequence[Manipulator] = (),
     record: Sequence[str] | None = None,
-    csv_path: str | Path | None = None,
+    output_path: str | Path | None = None,
     keep_in_memory: bool = True,
+    consumers: Sequence = (),
     progress: bool = False,
     on_step: Callable[[float], None] | None = None,
     files: dict[Path, FmuFile] | None = None,
+    max_steps: int | None = MAX_STEPS,
+    check_disk: bool = True,
 ) -> RunResult:
     """Co-simulate ``system`` from ``start_time`` to ``stop_time`` [s] on steps of ``step_size``.
 
     ``output_interval`` (a multiple of the step; default every step) sets how
     often the system's signals are recorded, ``record`` keeps those matching
-    any of its patterns (``mass*.x``). With ``csv_path`` the rows are
-    written as the run goes; with ``keep_in_memory=False`` too they are only
-    written there. ``on_step(t)`` is called after each step with the time
+    any of its patterns (``mass*.x``). With ``output_path`` (.csv or
+    .parquet) the rows are written as the run goes; with
+    ``keep_in_memory=False`` they are only written there (and handed to
+    ``consumers``), so memory stays flat however long the run. A run of more
+    than ``max_steps`` steps (None: no limit), or whose output would not fit
+    on the disk (with ``check_disk``), is refused before anything is instantiated
+    (:class:`RunawayError`). ``on_step(t)`` is called after each step with the time
     reached (its exceptions stop the run like any failure). The result's metadata holds the FMUs (path and sha256),
     the step, the steps taken, the wall time and the real-time factor.
     """
-    if not keep_in_memory and csv_path is None:
-        raise ValueError("keep_in_memory=False needs a csv_path: the samples must go somewhere")
+    if not keep_in_memory and output_path is None and not consumers:
+        raise ValueError("keep_in_memory=False needs an output_path or consumers: the samples must go somewhere")
     n_steps, every = check_grid(start_time, stop_time, step_size, output_interval)
+    if max_steps is not None and n_steps > max_steps:
+        raise RunawayError(f"{n_steps:.3g} steps ({stop_time - start_time:g} s in steps of {step_size:g} s) exceed the limit of {max_steps:.3g}")
     execution = Execution(system, algorithm=algorithm, predictor=predictor, start_time=start_time, stop_time=stop_time,
                           manipulators=manipulators, files=files)
     metadata: dict = {
         "coupling": algorithm, "predictor": predictor, "step_size": step_size, "stop_time": stop_time, "start_time": start_time,
         "fmus": {u.name: {"path": str(u.fmu.path), "sha256": _sha256(u.fmu.path)} for u in execution.bound.units},
     }
-    recorder = Recorder(execution.signal_names, interval=every * step_size, start_time=start_time, csv_path=csv_path,
-                        keep_in_memory=keep_in_memory, select=record)
+    try:
+        recorder = Recorder(execution.signal_names, interval=every * step_size, start_time=start_time, path=output_path,
+                            keep_in_memory=keep_in_memory, select=record, consumers=consumers)
+        if output_path is not None and check_disk:
+            _check_disk(Path(output_path), n_steps // every + 2, len(recorder.names) + 1)
+    except BaseException:
+        execution.terminate()
+        raise
     bar = Progress(n_steps) if progress else None
     # Ctrl-C sets a flag checked between steps: raised asynchronously, the
     # KeyboardInterrupt could land inside a Python unit's code, where
@@ -119,6 +143,16 @@ def simulate(
     wall = wallclock.perf_counter() - t_wall
     metadata.update(wall_time_s=wall, steps=n_steps, real_time_factor=(stop_time - start_time) / wall if wall > 0 else math.inf)
     return recorder.result(metadata)
+
+
+def _check_disk(path: Path, rows: int, columns: int) -> None:
+    per_value = BYTES_PER_PARQUET_VALUE if path.suffix == ".parquet" else BYTES_PER_CSV_VALUE
+    expected = rows * columns * per_value
+    free = shutil.disk_usage(path.parent).free
+    if expected > free:
+        path.unlink(missing_ok=True)
+        raise RunawayError(f"{rows:.3g} rows of {columns} columns need about {expected / 2**30:.3g} GiB in {path.name}, "
+                           f"the disk has {free / 2**30:.3g} GiB free")
 
 
 def _sha256(path: Path) -> str:

@@ -1,54 +1,113 @@
-"""Key figures of a run, for its summary and for comparisons."""
+"""Key figures of a run, for its summary and for comparisons, accumulated as the samples come
+(a long run is held nowhere in memory) or computed from a whole result."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from ..cosim.results import RunResult
 
+_BLOCK = 1024  # samples folded in at a time
+
+
+class KeyFigures:
+    """Distance travelled [m], final position [m], heading [deg] and speed [m/s], peak yaw
+    rate [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], and the energy
+    the motors delivered, the integral of sum(T omega) [J] (trapezoids between samples).
+
+    A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
+    """
+
+    def __init__(self, n_wheels: int) -> None:
+        self.n_wheels = n_wheels
+        self._rows: list[np.ndarray] = []
+        self._times: list[float] = []
+        self._first: float | None = None
+        self._last: tuple[float, np.ndarray] | None = None
+        self._distance = 0.0
+        self._energy = 0.0
+        self._peaks: dict[str, float] = {}
+
+    def start(self, names: Sequence[str]) -> None:
+        index = {n: i for i, n in enumerate(names)}
+        self._index = index
+        wheels = range(1, self.n_wheels + 1)
+        self._columns = {v: [index[f"wheel{i}.{v}"] for i in wheels if f"wheel{i}.{v}" in index] for v in ("wheel_load", "sinkage", "slip")}
+        self._power = [(index[f"wheel{i}.torque"], index[f"wheel{i}.omega"]) for i in wheels
+                       if f"wheel{i}.torque" in index and f"wheel{i}.omega" in index]
+
+    def add(self, t: float, row: np.ndarray) -> None:
+        self._times.append(t)
+        self._rows.append(row.copy())
+        if len(self._rows) >= _BLOCK:
+            self._fold()
+
+    def _fold(self) -> None:
+        if not self._rows:
+            return
+        t = np.array(self._times)
+        rows = np.array(self._rows)
+        if self._last is not None:  # join to the previous block
+            t = np.concatenate([[self._last[0]], t])
+            rows = np.vstack([self._last[1], rows])
+        elif self._first is None:
+            self._first = float(t[0])
+        ix = self._index
+        if "chassis.X" in ix and "chassis.Y" in ix:
+            self._distance += float(np.sum(np.hypot(np.diff(rows[:, ix["chassis.X"]]), np.diff(rows[:, ix["chassis.Y"]]))))
+        if "chassis.yaw_rate" in ix:
+            r = rows[:, ix["chassis.yaw_rate"]]
+            peak = float(r[np.argmax(np.abs(r))])
+            if abs(peak) > abs(self._peaks.get("yaw_rate", 0.0)):
+                self._peaks["yaw_rate"] = peak
+        for name, cols in self._columns.items():
+            if cols:
+                block = rows[:, cols]
+                for label, value, better in ((f"min_{name}", block.min(), min), (f"max_{name}", block.max(), max),
+                                             (f"abs_{name}", np.abs(block).max(), max)):
+                    self._peaks[label] = better(self._peaks.get(label, float(value)), float(value))
+        if self._power and len(t) > 1:
+            total = np.sum([rows[:, a] * rows[:, b] for a, b in self._power], axis=0)
+            self._energy += float(np.sum(0.5 * (total[1:] + total[:-1]) * np.diff(t)))
+        self._last = (float(t[-1]), rows[-1].copy())
+        self._rows.clear()
+        self._times.clear()
+
+    def figures(self) -> dict[str, float]:
+        self._fold()
+        if self._last is None:
+            return {"duration": 0.0}
+        t_end, last = self._last
+        ix, peaks = self._index, self._peaks
+        figures: dict[str, float] = {"duration": t_end - self._first}
+        if "chassis.X" in ix and "chassis.Y" in ix:
+            figures.update(distance_travelled=self._distance, final_X=float(last[ix["chassis.X"]]), final_Y=float(last[ix["chassis.Y"]]))
+        if "chassis.yaw" in ix:
+            figures["final_heading_deg"] = math.degrees(float(last[ix["chassis.yaw"]]))
+        if "yaw_rate" in peaks:
+            figures["peak_yaw_rate_deg_s"] = math.degrees(peaks["yaw_rate"])
+        if "chassis.vx" in ix:
+            figures["final_vx"] = float(last[ix["chassis.vx"]])
+        if "min_wheel_load" in peaks:
+            figures.update(min_wheel_load=peaks["min_wheel_load"], max_wheel_load=peaks["max_wheel_load"])
+        if "max_sinkage" in peaks:
+            figures["peak_sinkage"] = peaks["max_sinkage"]
+        if "abs_slip" in peaks:
+            figures["peak_slip"] = peaks["abs_slip"]
+        if self._power and figures["duration"] > 0:
+            figures["motor_energy"] = self._energy
+        return figures
+
 
 def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:
-    """Distance travelled [m], final position [m] and heading [deg], peak yaw rate
-    [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], and the
-    energy the motors delivered, the integral of sum(T omega) [J]."""
-    t = result.time
-    figures: dict[str, float] = {"duration": float(t[-1] - t[0]) if len(t) else 0.0}
-    if len(t) == 0:
-        return figures
-    names = set(result.names())
-
-    def has(name: str) -> bool:
-        return name in names
-
-    if has("chassis.X") and has("chassis.Y"):
-        x, y = result["chassis.X"], result["chassis.Y"]
-        figures["distance_travelled"] = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
-        figures["final_X"] = float(x[-1])
-        figures["final_Y"] = float(y[-1])
-    if has("chassis.yaw"):
-        figures["final_heading_deg"] = math.degrees(float(result["chassis.yaw"][-1]))
-    if has("chassis.yaw_rate"):
-        r = result["chassis.yaw_rate"]
-        figures["peak_yaw_rate_deg_s"] = math.degrees(float(r[np.argmax(np.abs(r))]))
-    if has("chassis.vx"):
-        figures["final_vx"] = float(result["chassis.vx"][-1])
-    per_wheel = {v: [result[f"wheel{i}.{v}"] for i in range(1, n_wheels + 1) if has(f"wheel{i}.{v}")] for v in ("wheel_load", "sinkage", "slip")}
-    if per_wheel["wheel_load"]:
-        loads = np.array(per_wheel["wheel_load"])
-        figures["min_wheel_load"] = float(loads.min())
-        figures["max_wheel_load"] = float(loads.max())
-    if per_wheel["sinkage"]:
-        figures["peak_sinkage"] = float(np.max(per_wheel["sinkage"]))
-    if per_wheel["slip"]:
-        figures["peak_slip"] = float(np.max(np.abs(per_wheel["slip"])))
-    power = [
-        result[f"wheel{i}.torque"] * result[f"wheel{i}.omega"]
-        for i in range(1, n_wheels + 1)
-        if has(f"wheel{i}.torque") and has(f"wheel{i}.omega")
-    ]
-    if power and len(t) > 1:
-        total = np.sum(power, axis=0)
-        figures["motor_energy"] = float(np.sum(0.5 * (total[1:] + total[:-1]) * np.diff(t)))
-    return figures
+    """The :class:`KeyFigures` of a whole result."""
+    acc = KeyFigures(n_wheels)
+    names = result.names()
+    acc.start(names)
+    table = np.column_stack([result[n] for n in names]) if names else np.empty((len(result.time), 0))
+    for t, row in zip(result.time.tolist(), table):
+        acc.add(t, row)
+    return acc.figures()

@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ..cosim import CoSimulationError, ParameterEvents, RunResult, simulate
+from ..cosim.run import MAX_STEPS
 from .inputs import DriveInputs
 from .spec import SystemSpec
 from .topology import ParameterChange, rover_system
@@ -26,17 +27,20 @@ def run_cosimulation(
     extrapolation: str = "linear",
     events: Sequence[ParameterChange] = (),
     record: Sequence[str] | None = None,
-    csv_path: str | Path | None = None,
+    output_path: str | Path | None = None,
     progress: bool = False,
     on_step: Callable[[float], None] | None = None,
     keep_in_memory: bool = True,
+    consumers: Sequence = (),
+    max_steps: int | None = MAX_STEPS,
+    check_disk: bool = True,
 ) -> RunResult:
     """Co-simulate the rover ``system`` under ``inputs`` from ``start_time`` to ``stop_time`` [s].
 
     The chassis, the wheel units and the driver unit (which plays ``inputs``)
     are connected by :mod:`.topology`; ``coupling`` is the engine's
     algorithm, ``extrapolation`` its predictor policy. ``output_interval``,
-    ``record``, ``csv_path`` and ``keep_in_memory`` are as for
+    ``record``, ``output_path``, ``keep_in_memory``, ``consumers``, ``max_steps`` and ``check_disk`` are as for
     :func:`orchestrator.cosim.simulate`. On a failure the units are freed and
     :class:`~orchestrator.cosim.CoSimulationError` carries the results up to
     the last good step.
@@ -51,8 +55,9 @@ def run_cosimulation(
         try:
             result = simulate(
                 rover.system, stop_time=stop_time, step_size=step_size, start_time=start_time, output_interval=output_interval,
-                algorithm=coupling, predictor=extrapolation, manipulators=manipulators, record=record, csv_path=csv_path,
-                keep_in_memory=keep_in_memory, progress=progress, on_step=on_step, files=rover.files,
+                algorithm=coupling, predictor=extrapolation, manipulators=manipulators, record=record, output_path=output_path,
+                keep_in_memory=keep_in_memory, consumers=consumers, progress=progress, on_step=on_step, files=rover.files,
+                max_steps=max_steps, check_disk=check_disk,
             )
         except CoSimulationError as exc:
             exc.result.metadata["skipped_parameters"] = rover.skipped_parameters

@@ -158,6 +158,15 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True) -> list[t
     return wanted
 
 
+def wheel_capacity(name: str, unit_spec, fmu: FmuFile) -> int:
+    """How many wheels the chassis or driver unit in ``fmu`` has ports for (through its port map)."""
+    per_wheel = [*FORCES, *HUB_OUTPUTS] if name == CHASSIS else list(DRIVER_SIGNALS)
+    n = 0
+    while all(unit_spec.mapping(f"wheel{n + 1}.{p}").variable in fmu.variables for p in per_wheel):
+        n += 1
+    return n
+
+
 def rover_system(spec: SystemSpec, inputs: DriveInputs, *, record_diagnostics: bool = True) -> RoverSystem:
     """The rover of ``spec`` driven by ``inputs`` as an engine system; raises
     :class:`ConfigurationError` listing every problem (FMUs closed again)."""
@@ -192,6 +201,11 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         fmu = fmus.get(name)
         if fmu is None:
             continue
+        if name in (CHASSIS, DRIVER):
+            capacity = wheel_capacity(name, unit_spec, fmu)
+            if capacity < spec.n_wheels:
+                problems.append(f"{name} ({fmu.path.name}): has ports for {capacity} wheels, the rover has {spec.n_wheels}")
+                continue
         found: dict[str, Port] = {}
         for port_name, causality, required in contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics):
             mapping = unit_spec.mapping(port_name)
