@@ -27,6 +27,7 @@ from ..fmi import Instance, vr_array
 from . import predictors
 from .binding import BoundConnection, BoundSystem, BoundUnit
 from .ordering import connected_inputs, exchange_rounds, feeds_through, gauss_seidel_order
+from .system import ConfigurationError
 
 
 def _is_identity(a: np.ndarray, b: np.ndarray) -> bool:
@@ -40,11 +41,16 @@ def _view(array: np.ndarray, start: int, stop: int) -> ctypes.Array:
 
 @dataclass
 class _Get:
+    """Read ``names`` of ``unit`` into y[start:stop]."""
+
     unit: BoundUnit
-    vrs: ctypes.Array
+    names: list[str]
     start: int
     stop: int
     view: ctypes.Array | None = None
+
+    def __post_init__(self) -> None:
+        self.vrs = vr_array([self.unit.variable(n).value_reference for n in self.names])
 
 
 @dataclass
@@ -101,13 +107,19 @@ class CouplingAlgorithm:
         self.policy = policy
         self.step_units = self.step_order(bound)
         rank = {u.name: i for i, u in enumerate(self.step_units)}
-        self.predictors = {
-            id(c): predictors.choose(policy, discrete=c.discrete, source_steps_first=self.can_look_ahead(c, rank), own=c.connection.predictor)
-            for c in bound.connections
-        }
+        problems = []
+        self.predictors = {}
         for c in bound.connections:
-            if self.predictors[id(c)].looks_ahead and not self.can_look_ahead(c, rank):
-                raise ValueError(f"connection {c.label}: the trapezoid predictor needs {c.source.name} to step before {c.target.name} ({self.name})")
+            own = c.connection.predictor
+            if own is not None and own not in predictors.PREDICTORS:
+                problems.append(f"connection {c.label}: unknown predictor {own!r} (known: {', '.join(predictors.PREDICTORS)})")
+                continue
+            chosen = predictors.choose(policy, discrete=c.discrete, source_steps_first=self.can_look_ahead(c, rank), own=own)
+            if chosen.looks_ahead and not self.can_look_ahead(c, rank):
+                problems.append(f"connection {c.label}: the trapezoid predictor needs {c.source.name} to step before {c.target.name} ({self.name})")
+            self.predictors[id(c)] = chosen
+        if problems:
+            raise ConfigurationError(problems)
         self._layout(bound)
         self.has_previous = False
         self.recorded_now = False
@@ -117,16 +129,12 @@ class CouplingAlgorithm:
     def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
         raise NotImplementedError
 
-    def rounds(self, bound: BoundSystem) -> tuple[dict[tuple[str, str], int], dict[tuple[str, str], int]]:
-        """The exchange round of each connected output and input (see :func:`.ordering.exchange_rounds`)."""
-        return exchange_rounds(bound.units, bound.connections)
-
     def can_look_ahead(self, c: BoundConnection, rank: dict[str, int]) -> bool:
         return False
 
     # --- compiling ---------------------------------------------------------
     def _layout(self, bound: BoundSystem) -> None:
-        read_round, write_round = self.rounds(bound)
+        read_round, write_round = exchange_rounds(bound.units, bound.connections)
         inputs_of = connected_inputs(bound.connections)
         by_target = {(c.target.name, c.target_variable.name): c for c in bound.connections}
         recorded: dict[str, list] = {}
@@ -156,7 +164,7 @@ class CouplingAlgorithm:
                     self.y_pos[(unit.name, name)] = n_y
                     self.connected_names.append((unit.name, name))
                     n_y += 1
-                last_get = _Get(unit, vrs(unit, names), start, n_y)
+                last_get = _Get(unit, names, start, n_y)
                 self._gets.append((r, last_get))
             last_round = max(groups) if groups else -1
             extra = [s.variable.name for s in recorded.get(unit.name, [])
@@ -176,11 +184,11 @@ class CouplingAlgorithm:
                 self.y_pos[(unit.name, name)] = n_y
                 n_y += 1
             if early:
-                self._early[id(last_get)] = _Get(unit, vrs(unit, [*self._names_of(last_get), *early]), last_get.start, start + len(early))
+                self._early[id(last_get)] = _Get(unit, [*last_get.names, *early], last_get.start, start + len(early))
             if extra:
-                self._record_gets.append(_Get(unit, vrs(unit, early + late), start, n_y))
+                self._record_gets.append(_Get(unit, early + late, start, n_y))
             if late:
-                self._late.append(_Get(unit, vrs(unit, late), start + len(early), n_y))
+                self._late.append(_Get(unit, late, start + len(early), n_y))
         n_u = 0
         for unit in bound.units:  # connected inputs into u, by round
             groups = {}
@@ -236,7 +244,7 @@ class CouplingAlgorithm:
             read_ahead = None
             if unit.name in looked_at:
                 gets = [op for _, op in self._gets if op.unit is unit]
-                read_ahead = _Get(unit, vrs(unit, [n for op in gets for n in self._names_of(op)]), gets[0].start, gets[-1].stop)
+                read_ahead = _Get(unit, [n for op in gets for n in op.names], gets[0].start, gets[-1].stop)
             self._stages.append(_Stage(
                 unit, bool(keys) and (bool(np.any(self.gains[start:stop] != 0.0)) or bool(ahead)),
                 vrs(unit, [k[1] for k in keys]) if keys else None, start, stop,
@@ -246,10 +254,6 @@ class CouplingAlgorithm:
                 np.array([c.b for c in ahead]) if ahead else None,
                 read_ahead,
             ))
-
-    def _names_of(self, op: _Get) -> list[str]:
-        by_vr = {v.value_reference: v.name for v in op.unit.fmu.variables.values() if v.causality in ("output", "input")}
-        return [by_vr[vr] for vr in op.vrs]
 
     def attach(self, instances: dict[str, Instance]) -> None:
         """Bind the compiled operations to the units' instances."""
