@@ -17,7 +17,7 @@ from chassis_fmu.dynamics import wheel_label  # noqa: E402
 
 from ..cosim.results import RunResult  # noqa: E402
 
-FIGURE_POINTS = 20000  # samples per signal drawn: more than a figure has pixels across (see RunResult.from_file)
+FIGURE_POINTS = 5000  # samples per signal drawn: more than a figure has pixel columns (see RunResult.from_file)
 
 DEG = 180.0 / math.pi
 
