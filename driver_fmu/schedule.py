@@ -41,20 +41,15 @@ class Schedule:
         return cls((0.0,), (float(value),))
 
     def __call__(self, t: float) -> float:
-        i = bisect.bisect_right(self.times, t) - 1
-        if i < 0:
-            return self.values[0]
-        if self.interpolation == "hold" or i == len(self.times) - 1:
-            return self.values[i]
-        t0, t1 = self.times[i], self.times[i + 1]
-        v0, v1 = self.values[i], self.values[i + 1]
-        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+        return self._at(t, bisect.bisect_right(self.times, t) - 1)
 
     def at_communication_point(self, t: float) -> float:
         """The value at ``t``, taking a switching instant within 1e-9 s (relative) ahead as reached:
         a unit's time t_k + h may fall an ulp short of the instant t_(k+1) it stands for."""
-        reach = t + 1e-9 * max(1.0, abs(t))
-        i = bisect.bisect_right(self.times, reach) - 1
+        return self._at(t, bisect.bisect_right(self.times, t + 1e-9 * max(1.0, abs(t))) - 1)
+
+    def _at(self, t: float, i: int) -> float:
+        """The value at ``t`` on segment ``i`` (the last point at or before it)."""
         if i < 0:
             return self.values[0]
         if self.interpolation == "hold" or i == len(self.times) - 1:

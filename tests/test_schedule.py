@@ -1,0 +1,28 @@
+"""Driver schedules: values between points and at communication points."""
+
+import pytest
+
+from driver_fmu.schedule import Schedule, decode_schedules, encode_schedules
+
+
+def test_hold_and_linear_values():
+    hold = Schedule((0.0, 1.0, 10.0), (0.0, 5.0, -5.0))
+    assert [hold(t) for t in (-1.0, 0.5, 1.0, 9.99, 10.0, 20.0)] == [0.0, 0.0, 5.0, 5.0, -5.0, -5.0]
+    ramp = Schedule((0.0, 2.0), (0.0, 4.0), "linear")
+    assert ramp(1.0) == pytest.approx(2.0) and ramp(3.0) == 4.0
+
+
+def test_a_switch_an_ulp_away_is_reached_at_the_communication_point():
+    hold = Schedule((0.0, 1.0), (0.0, 5.0))
+    t = 0.995 + 0.005  # a unit's own time after 200 steps of 5 ms: an ulp short of 1.0
+    assert t < 1.0 and hold(t) == 0.0
+    assert hold.at_communication_point(t) == 5.0
+    assert hold.at_communication_point(0.999) == 0.0  # but not a switch a step away
+    ramp = Schedule((0.0, 1.0, 1.0, 2.0), (0.0, 1.0, 0.0, 0.0), "linear")  # a ramp cut at 1 s
+    assert ramp.at_communication_point(t) == 0.0 and ramp.at_communication_point(0.5) == pytest.approx(0.5)
+
+
+def test_json_round_trip():
+    torque = [Schedule((0.0, 3.0), (1.0, 2.0)), Schedule.constant(0.0)]
+    steer = [Schedule((0.0,), (0.1,), "linear"), Schedule.constant(0.0)]
+    assert decode_schedules(encode_schedules(torque, steer)) == (torque, steer)
