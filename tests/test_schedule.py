@@ -13,13 +13,13 @@ def test_hold_and_linear_values():
 
 
 def test_a_switch_an_ulp_away_is_reached_at_the_communication_point():
-    hold = Schedule((0.0, 1.0), (0.0, 5.0))
-    t = 0.995 + 0.005  # a unit's own time after 200 steps of 5 ms: an ulp short of 1.0
-    assert t < 1.0 and hold(t) == 0.0
+    hold = Schedule((0.0, 0.035), (0.0, 5.0))
+    t = 6 * 0.005 + 0.005  # a unit's own time t_6 + h: an ulp short of t_7 = 0.035
+    assert t < 0.035 and hold(t) == 0.0
     assert hold.at_communication_point(t) == 5.0
-    assert hold.at_communication_point(0.999) == 0.0  # but not a switch a step away
-    ramp = Schedule((0.0, 1.0, 1.0, 2.0), (0.0, 1.0, 0.0, 0.0), "linear")  # a ramp cut at 1 s
-    assert ramp.at_communication_point(t) == 0.0 and ramp.at_communication_point(0.5) == pytest.approx(0.5)
+    assert hold.at_communication_point(0.034) == 0.0  # but not a switch a step away
+    ramp = Schedule((0.0, 0.035, 0.035, 2.0), (0.0, 1.0, 0.0, 0.0), "linear")  # a ramp cut at 0.035 s
+    assert ramp.at_communication_point(t) == 0.0 and ramp.at_communication_point(0.0175) == pytest.approx(0.5)
 
 
 def test_json_round_trip():
