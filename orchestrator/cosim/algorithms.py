@@ -55,16 +55,29 @@ class _Get:
 
 @dataclass
 class _Set:
+    """Set u[start:stop] (filled from y[sources] as a * y + b) on ``unit``'s inputs ``vrs``."""
+
     unit: BoundUnit
     vrs: ctypes.Array
     start: int
     stop: int
-    sources: np.ndarray  # positions in y
+    sources: np.ndarray
     a: np.ndarray
     b: np.ndarray
-    identity: bool
     view: ctypes.Array | None = None
-    target: np.ndarray | None = None  # u[start:stop]
+
+
+@dataclass
+class _Fill:
+    """u[start:stop] = a * y[sources] + b: the inputs of consecutive set operations of one round, in one go."""
+
+    sources: np.ndarray
+    start: int
+    stop: int
+    a: np.ndarray
+    b: np.ndarray
+    identity: bool = True
+    target: np.ndarray | None = None
 
 
 @dataclass
@@ -123,7 +136,7 @@ class CouplingAlgorithm:
         self._layout(bound)
         self.has_previous = False
         self.recorded_now = False
-        self._discrete_prev = np.zeros(0)
+        self._discrete_prev = b""  # the discrete inputs of the last step, as bytes (the cheapest exact comparison)
 
     # --- orders, per algorithm -------------------------------------------
     def step_order(self, bound: BoundSystem) -> list[BoundUnit]:
@@ -203,7 +216,7 @@ class CouplingAlgorithm:
                 a = np.array([c.a for c in conns])
                 b = np.array([c.b for c in conns])
                 sources = np.array([self.y_pos[(c.source.name, c.source_variable.name)] for c in conns], dtype=np.intp)
-                self._sets.append((r, _Set(unit, vrs(unit, names), start, n_u, sources, a, b, _is_identity(a, b))))
+                self._sets.append((r, _Set(unit, vrs(unit, names), start, n_u, sources, a, b)))
         self.y = np.zeros(n_y)
         self.y_ahead = np.zeros(n_y)
         self.u = np.zeros(n_u)
@@ -262,7 +275,6 @@ class CouplingAlgorithm:
             op.view = _view(self.y, op.start, op.stop)
         for _, op in self._sets:
             op.view = _view(self.u, op.start, op.stop)
-            op.target = self.u[op.start:op.stop]
         for stage in self._stages:
             if stage.vrs is not None:
                 stage.view = _view(self.p, stage.start, stage.stop)
@@ -270,33 +282,58 @@ class CouplingAlgorithm:
                 stage.read_ahead.view = _view(self.y_ahead, stage.read_ahead.start, stage.read_ahead.stop)
         coupling: list = []
         recording: list = []
+        self._fills: list[_Fill] = []
         for r in sorted({r for r, _ in self._gets} | {r for r, _ in self._sets}):
             for op in (op for rr, op in self._gets if rr == r):
-                coupling.append((0, instances[op.unit.name], op.vrs, op.view, None))
+                coupling.append((0, instances[op.unit.name], op.vrs, op.view))
                 early = self._early.get(id(op), op)
-                recording.append((0, instances[op.unit.name], early.vrs, early.view, None))
-            for op in (op for rr, op in self._sets if rr == r):
-                coupling.append((1, instances[op.unit.name], op.vrs, op.view, op))
+                recording.append((0, instances[op.unit.name], early.vrs, early.view))
+            sets = sorted((op for rr, op in self._sets if rr == r), key=lambda op: op.start)
+            for fill in self._fill(sets):
+                coupling.append((2, fill, None, None))
                 recording.append(coupling[-1])
-        recording += [(0, instances[op.unit.name], op.vrs, op.view, None) for op in self._late]
+            for op in sets:
+                coupling.append((1, instances[op.unit.name], op.vrs, op.view))
+                recording.append(coupling[-1])
+        recording += [(0, instances[op.unit.name], op.vrs, op.view) for op in self._late]
         self._coupling_plan = coupling
         self._recording_plan = recording
         self._lazy_reads = [(instances[op.unit.name], op.vrs, op.view) for op in self._record_gets]
         self._stage_instances = [instances[s.unit.name] for s in self._stages]
 
+    def _fill(self, sets: list[_Set]) -> list[_Fill]:
+        """Set operations with consecutive input ranges joined into fills; each op's a and b become views of its fill's."""
+        fills: list[_Fill] = []
+        group: list[_Set] = []
+        for op in [*sets, None]:
+            if group and (op is None or op.start != group[-1].stop):
+                fill = _Fill(np.concatenate([g.sources for g in group]), group[0].start, group[-1].stop,
+                             np.concatenate([g.a for g in group]), np.concatenate([g.b for g in group]))
+                fill.identity = _is_identity(fill.a, fill.b)
+                fill.target = self.u[fill.start:fill.stop]
+                for g in group:
+                    g.a, g.b = fill.a[g.start - fill.start:g.stop - fill.start], fill.b[g.start - fill.start:g.stop - fill.start]
+                fills.append(fill)
+                group = []
+            if op is not None:
+                group.append(op)
+        self._fills += fills
+        return fills
+
     # --- the hot loop ------------------------------------------------------
     def exchange(self, recording: bool) -> None:
         """Read outputs and set inputs at the current communication point."""
         y = self.y
-        for kind, inst, vrs, view, op in (self._recording_plan if recording else self._coupling_plan):
+        for kind, unit, vrs, view in (self._recording_plan if recording else self._coupling_plan):
             if kind == 0:
-                inst.get_real(vrs, view)
+                unit.get_real(vrs, view)
+            elif kind == 1:
+                unit.set_real(vrs, view)
             else:
-                y.take(op.sources, out=op.target)
-                if not op.identity:
-                    op.target *= op.a
-                    op.target += op.b
-                inst.set_real(vrs, view)
+                y.take(unit.sources, out=unit.target)
+                if not unit.identity:
+                    unit.target *= unit.a
+                    unit.target += unit.b
         self.recorded_now = recording
 
     def step(self, t: float, h: float) -> None:
@@ -309,8 +346,8 @@ class CouplingAlgorithm:
             np.add(u, tmp, out=p)
         else:
             np.copyto(p, u)
-        discrete = u.take(self.discrete_positions)
-        smooth = self.has_previous and bool(np.array_equal(discrete, self._discrete_prev))
+        discrete = u.take(self.discrete_positions).tobytes()
+        smooth = self.has_previous and discrete == self._discrete_prev
         self._discrete_prev = discrete
         for stage, inst in zip(self._stages, self._stage_instances):
             if stage.ahead is not None:
@@ -357,7 +394,8 @@ class CouplingAlgorithm:
             if op.start <= k < op.stop:
                 c = next(c for c in self.bound.connections if (c.target.name, c.target_variable.name) == key)
                 op.a[k - op.start], op.b[k - op.start] = (c.a, c.b) if value is None else (0.0, float(value))
-                op.identity = _is_identity(op.a, op.b)
+        for fill in self._fills:
+            fill.identity = _is_identity(fill.a, fill.b)
         for stage in self._stages:
             if stage.ahead is not None and k in stage.ahead:
                 j = int(np.flatnonzero(stage.ahead == k)[0])
@@ -369,14 +407,14 @@ class CouplingAlgorithm:
     def state(self) -> dict:
         return {
             "y": self.y.copy(), "y_ahead": self.y_ahead.copy(), "u": self.u.copy(), "u_prev": self.u_prev.copy(),
-            "ahead_prev": self.ahead_prev.copy(), "has_previous": self.has_previous, "discrete_prev": self._discrete_prev.copy(),
+            "ahead_prev": self.ahead_prev.copy(), "has_previous": self.has_previous, "discrete_prev": self._discrete_prev,
         }
 
     def restore(self, state: dict) -> None:
         for name in ("y", "y_ahead", "u", "u_prev", "ahead_prev"):
             np.copyto(getattr(self, name), state[name])
         self.has_previous = state["has_previous"]
-        self._discrete_prev = state["discrete_prev"].copy()
+        self._discrete_prev = state["discrete_prev"]
         self.recorded_now = False
 
 
