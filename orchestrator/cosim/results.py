@@ -67,7 +67,7 @@ class RunResult:
         np.savetxt(path, table, delimiter=",", header=",".join(["time", *names]), comments="", fmt="%.17g")
 
 
-_CHUNK_ROWS = 8192
+_CHUNK_ROWS = 1024  # small blocks: fewer large transient strings, so the heap does not grow with the file
 
 
 def _chunks(path: Path):
