@@ -41,6 +41,7 @@ def _run(args: argparse.Namespace) -> int:
             raise ValueError(f"{args.scenario}: --wheels and --reference apply to scenario files, not to an SSP archive")
         out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
         outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
+        _report_run(args, out)
         print_summary(outcome)
         return 0 if outcome.status == "ok" else 130 if outcome.reason == "interrupted" else 1
     if args.stop is not None:
@@ -52,16 +53,34 @@ def _run(args: argparse.Namespace) -> int:
     except (ConfigurationError, FmuError) as exc:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
+    _report_run(args, out)
     print_summary(outcome)
     if outcome.status == "ok":
         return 0
     return 130 if outcome.reason == "interrupted" else 1
 
 
+def _report_run(args: argparse.Namespace, out: Path) -> None:
+    if not args.no_report:
+        from .report import run_report
+
+        run_report(out)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .report import run_report
+
+    folder = Path(args.run)
+    if not folder.is_dir():
+        raise ValueError(f"{folder}: no such run folder")
+    print(run_report(folder, Path(args.out) if args.out else None))
+    return 0
+
+
 def _compare(args: argparse.Namespace) -> int:
     from .compare import compare_runs
 
-    print(compare_runs([Path(d) for d in args.runs], Path(args.out)))
+    print(compare_runs([Path(d) for d in args.runs], Path(args.out), report=not args.no_report))
     return 0
 
 
@@ -119,6 +138,10 @@ def _sweep(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / study.name
     rows = run_study(study, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
     plot_study(study, rows, out)
+    if not args.no_report:
+        from .report import study_report
+
+        study_report(out, study.name, case_links=study.keep_runs)
     failed = [r for r in rows if r.get("status") != "ok"]
     print(f"{study.name}: {len(rows) - len(failed)} cases ok, {len(failed)} failed; {out / 'study.csv'}, figures in {out / 'figures'}/")
     for r in failed:
@@ -135,18 +158,26 @@ def _demo(args: argparse.Namespace) -> int:
     out = Path(args.out)
     ensure_fmus(default_fmu_dir())
     failed = []
+    lines: list[tuple[str, str]] = []
     for name in DEMO_SCENARIOS:
         scenario = load_scenario(SCENARIO_DIR / f"{name}.toml")
         print(f"== {name}: {scenario.description}")
         outcome = run_scenario(scenario, out / name, progress=not args.quiet)
+        _report_run(args, out / name)
         print_summary(outcome)
+        lines.append((name, f"{outcome.status}: {scenario.description or name}"))
         if outcome.status != "ok":
             failed.append(name)
     for name, (a, b) in DEMO_COMPARISONS.items():
         if a in failed or b in failed:
             continue
         print(f"== {name}")
-        print(compare_runs([out / a, out / b], out / name))
+        print(compare_runs([out / a, out / b], out / name, report=not args.no_report))
+        lines.append((name, f"{a} against {b}, overlaid"))
+    if not args.no_report:
+        from .report import demo_index
+
+        print(f"demo index: {demo_index(out, lines)}")
     print(f"demo results in {out}/" + (f"; failed: {', '.join(failed)}" if failed else ""))
     return 1 if failed else 0
 
@@ -174,11 +205,18 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--reference", action="store_true", help="solve the monolithic reference instead of co-simulating the FMUs")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
+    run.add_argument("--no-report", action="store_true", help="no report.html")
     run.set_defaults(handler=_run)
+
+    report = sub.add_parser("report", help="write a run folder's report.html: one self-contained page (figures, key figures, interactive plots)")
+    report.add_argument("run", help="run folder written by 'rover-cosim run'")
+    report.add_argument("--out", help="HTML file to write (default: RUN/report.html)")
+    report.set_defaults(handler=_report)
 
     compare = sub.add_parser("compare", help="overlay runs and print their key figures side by side")
     compare.add_argument("runs", nargs="+", help="run folders written by 'rover-cosim run'")
     compare.add_argument("--out", default="runs/comparison", help="folder for the overlay figures (default: runs/comparison)")
+    compare.add_argument("--no-report", action="store_true", help="no report.html")
     compare.set_defaults(handler=_compare)
 
     ssp = sub.add_parser("export-ssp", help="write the configured system, its parameters and inputs as an SSP 1.0 archive")
@@ -204,11 +242,13 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786); default: a local cluster")
     sweep.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument("--no-report", action="store_true", help="no report.html")
     sweep.set_defaults(handler=_sweep)
 
     demo = sub.add_parser("demo", help="build the FMUs and run every thesis maneuver, with the 6/8-wheel comparison")
     demo.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
     demo.add_argument("--quiet", action="store_true", help="no progress bars")
+    demo.add_argument("--no-report", action="store_true", help="no report pages and no index.html")
     demo.set_defaults(handler=_demo)
     return parser
 

@@ -26,8 +26,8 @@ def load_run(folder: Path) -> tuple[str, RunResult, int, dict]:
     return label, result, int(n), summary
 
 
-def compare_runs(folders: list[Path], out_dir: Path) -> str:
-    """Write overlay figures into ``out_dir`` and return the key-figure table."""
+def compare_runs(folders: list[Path], out_dir: Path, *, report: bool = True) -> str:
+    """Write overlay figures (and ``report.html``) into ``out_dir`` and return the key-figure table."""
     runs = [load_run(f) for f in folders]
     plot_comparison([(label, result, n) for label, result, n, _ in runs], out_dir)
     keys: list[str] = []
@@ -40,5 +40,10 @@ def compare_runs(folders: list[Path], out_dir: Path) -> str:
     for key in keys:
         cells = "".join(f"{summary.get('key_figures', {}).get(key, float('nan')):>{width + 2}.6g}" for *_, summary in runs)
         lines.append(f"{key:<24}{cells}")
+    if report:
+        from .report import comparison_report
+
+        table = {key: [summary.get("key_figures", {}).get(key, float("nan")) for *_, summary in runs] for key in keys}
+        comparison_report(out_dir, [label for label, *_ in runs], table)
     lines.append(f"figures in {out_dir}/")
     return "\n".join(lines)

@@ -238,6 +238,10 @@ def run_case(study_dir: str, case: dict[str, Any], data: dict[str, Any], keep_ru
         with tempfile.TemporaryDirectory(prefix="rover_case_") as tmp:
             out = folder / "run" if keep_runs else Path(tmp)
             outcome = run_scenario(scenario, out, fmu_dir=Path(fmu_dir), progress=False, figures=keep_runs, log=lambda *_: None)
+            if keep_runs:
+                from .report import run_report
+
+                run_report(out)
         row["status"] = outcome.status
         row["error"] = outcome.reason or ""
         figures = outcome.summary.get("key_figures", {})
