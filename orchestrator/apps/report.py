@@ -161,7 +161,8 @@ def run_report(folder: str | Path, out: str | Path | None = None) -> Path:
     folder = Path(folder)
     problems: list[str] = []
     summary = _read_summary(folder, problems)
-    result = _read_results(folder, problems)
+    static = summary.get("solver") == "static"  # a table, no time series
+    result = None if static else _read_results(folder, problems)
     scenario = summary.get("scenario", {}) if isinstance(summary.get("scenario"), dict) else {}
     name = scenario.get("name") or folder.name
     status = summary.get("status", "missing")
@@ -175,8 +176,9 @@ def run_report(folder: str | Path, out: str | Path | None = None) -> Path:
     for unit, params in skipped.items():
         parts.append(f"<div class='warn'>{_e(unit)}: its FMU lacks the contract parameters {_e(', '.join(params))} (not set)</div>")
     parts.append("<h2>What was run</h2>")
-    run_rows = [(k, scenario.get(k)) for k in ("file", "kind", "n_wheels", "drive", "steering", "duration", "step_size", "output_interval",
-                                               "coupling", "extrapolation") if scenario.get(k) is not None]
+    keys = ("file", "kind", "static_wheels") if static else ("file", "kind", "n_wheels", "drive", "steering", "duration", "step_size",
+                                                              "output_interval", "coupling", "extrapolation")
+    run_rows = [(k, scenario.get(k)) for k in keys if scenario.get(k) is not None]
     run_rows += [(k, summary[k]) for k in ("ssp", "solver", "steps", "wall_time_s", "real_time_factor", "recorded_until")
                  if summary.get(k) is not None]
     parts.append(_table(run_rows, "run"))
@@ -200,7 +202,8 @@ def run_report(folder: str | Path, out: str | Path | None = None) -> Path:
     charts = _interactive(result) if result is not None else []
     if charts:
         parts.append("<h2>Interactive</h2>" + "".join(charts))
-    parts += _figure_groups(folder / "figures")
+    if not static:
+        parts += _figure_groups(folder / "figures")
     return _write(Path(out) if out else folder / REPORT, _page(f"{name}: run report", "".join(parts), plotly=bool(charts)))
 
 
