@@ -225,6 +225,7 @@ class CouplingAlgorithm:
         self._tmp = np.zeros(n_u)
         self.ahead_prev = np.zeros(n_u)
         self.connected_positions = np.array([self.y_pos[k] for k in self.connected_names], dtype=np.intp)
+        self.connected_keys = frozenset(self.connected_names)
 
         self.gains = np.zeros(n_u)
         discrete = []

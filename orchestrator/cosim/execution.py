@@ -179,7 +179,7 @@ class Execution:
         alg = self.algorithm
         if key in alg.u_pos:
             return float(alg.u[alg.u_pos[key]])
-        if key in alg.y_pos and (alg.recorded_now or key in alg.connected_names):
+        if key in alg.y_pos and (alg.recorded_now or key in alg.connected_keys):
             return float(alg.y[alg.y_pos[key]])
         var = self.bound.unit(unit).fmu.variables[variable]
         values = real_array([0.0])
