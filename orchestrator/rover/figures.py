@@ -10,6 +10,8 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+# long decimated signals are min/max zig-zags: drawn in chunks, Agg's rasteriser needs bounded memory (270 -> 149 MiB for 4 h)
+matplotlib.rcParams["agg.path.chunksize"] = 1000
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
