@@ -177,8 +177,11 @@ def null_runners(scenario, step: float, null_dir: Path):
                     inst.do_step(t, step)
                     if stage.read_ahead is not None:
                         inst.get_real(stage.read_ahead.vrs, stage.read_ahead.view)
-                for kind, inst, vrs, view, _ in (alg._recording_plan if (k + 1) % every == 0 else alg._coupling_plan):
-                    (inst.get_real if kind == 0 else inst.set_real)(vrs, view)
+                for kind, inst, vrs, view in (alg._recording_plan if (k + 1) % every == 0 else alg._coupling_plan):
+                    if kind == 0:
+                        inst.get_real(vrs, view)
+                    elif kind == 1:  # (kind 2 fills the input buffer: the master's work, not an FMI call)
+                        inst.set_real(vrs, view)
         rover.close()
 
     return ours_on_null, floor
