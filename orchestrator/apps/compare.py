@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from ..cosim.results import RunResult
-from ..rover.figures import FIGURE_POINTS, plot_comparison
+from ..rover.figures import FIGURE_POINTS, plot_comparison, recorded_wheels
 
 
 def results_file(folder: Path) -> Path | None:
@@ -21,7 +21,7 @@ def load_run(folder: Path) -> tuple[str, RunResult, int, dict]:
         raise ValueError(f"{folder}: not a run folder (expected summary.json and results.csv or results.parquet)")
     summary = json.loads(summary_path.read_text())
     result = RunResult.from_file(results, max_points=FIGURE_POINTS)
-    n = summary["scenario"].get("n_wheels") or sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
+    n = summary["scenario"].get("n_wheels") or recorded_wheels(result)
     label = f"{summary['scenario']['name']} ({n} wheels)"
     return label, result, int(n), summary
 

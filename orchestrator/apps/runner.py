@@ -15,7 +15,7 @@ from typing import Any
 from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResult, simulate
 from ..cosim.run import MAX_STEPS
 from ..fmi import FmuError
-from ..rover.figures import FIGURE_POINTS, plot_run
+from ..rover.figures import FIGURE_POINTS, plot_run, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures
 from ..rover.reference import simulate_reference
 from ..rover.run import run_cosimulation
@@ -209,7 +209,7 @@ def run_ssp(
 
 def _rover_wheels(result: RunResult) -> int | None:
     """The wheel count of a run that records the rover's signals, else None."""
-    n = sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
+    n = recorded_wheels(result)
     return n if n >= 2 and "chassis.X" in result.names() else None
 
 

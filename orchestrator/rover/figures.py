@@ -70,6 +70,11 @@ def _has(result: RunResult, name: str) -> bool:
     return name in result.signals
 
 
+def recorded_wheels(result: RunResult) -> int:
+    """How many wheels a result records (its ``wheel<i>.Fx`` signals)."""
+    return sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
+
+
 def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str = "") -> list[Path]:
     """Write the run's figures into ``out_dir``; returns their paths."""
     out = Path(out_dir)
