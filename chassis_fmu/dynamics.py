@@ -13,6 +13,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from fmu_common.gravity import gravity_components
+
 
 @dataclass(frozen=True)
 class ChassisParams:
@@ -146,8 +148,13 @@ def accelerations(p: ChassisParams, loads: WheelLoads) -> tuple[float, float]:
     return loads.Fx / m, loads.Fy / m
 
 
-def derivative(p: ChassisParams, x: ChassisState, loads: WheelLoads) -> tuple[float, ...]:
-    """Time derivative of the chassis state under the wheel force resultants."""
+def derivative(p: ChassisParams, x: ChassisState, loads: WheelLoads, grade_pitch: float = 0.0, grade_roll: float = 0.0) -> tuple[float, ...]:
+    """Time derivative of the chassis state under the wheel force resultants.
+
+    ``grade_pitch`` and ``grade_roll`` [rad] are the ground-plane grades (SPEC
+    §7): gravity acts in the ground-aligned frame and the map rates are
+    foreshortened by them. Level ground gives the equations of SPEC §4 exactly.
+    """
     _X, _Y, yaw, r, vx, vy, _z, vz, theta, theta_dot, phi, phi_dot = x
     ax, ay = accelerations(p, loads)
     ms = p.sprung_mass
@@ -155,17 +162,26 @@ def derivative(p: ChassisParams, x: ChassisState, loads: WheelLoads) -> tuple[fl
     sin_yaw = math.sin(yaw)
     h_r = p.roll_arm
     h_p = p.pitch_arm
-    roll_acc = (ms * ay * h_r * math.cos(phi) + ms * p.gravity * h_r * math.sin(phi) + loads.roll_moment) / (p.I_xx + ms * h_r * h_r)
-    pitch_acc = (-ms * ax * h_p * math.cos(theta) + ms * p.gravity * h_p * math.sin(theta) + loads.pitch_moment) / (p.I_yy + ms * h_p * h_p)
+    g_x, g_y, g_z = gravity_components(p.gravity, grade_pitch, grade_roll)
+    roll_acc = (ms * ay * h_r * math.cos(phi) + ms * g_z * h_r * math.sin(phi) + loads.roll_moment) / (p.I_xx + ms * h_r * h_r)
+    pitch_acc = (-ms * ax * h_p * math.cos(theta) + ms * g_z * h_p * math.sin(theta) + loads.pitch_moment) / (p.I_yy + ms * h_p * h_p)
+    dvx = ax + vy * r
+    dvy = ay - vx * r
+    along, across = vx, vy
+    if grade_pitch or grade_roll:
+        dvx += g_x
+        dvy += g_y
+        along *= math.cos(grade_pitch)
+        across *= math.cos(grade_roll)
     return (
-        vx * cos_yaw - vy * sin_yaw,
-        vx * sin_yaw + vy * cos_yaw,
+        along * cos_yaw - across * sin_yaw,
+        along * sin_yaw + across * cos_yaw,
         r,
         loads.yaw_moment / p.I_zz,
-        ax + vy * r,
-        ay - vx * r,
+        dvx,
+        dvy,
         vz,
-        loads.Fz / ms - p.gravity,
+        loads.Fz / ms - g_z,
         theta_dot,
         pitch_acc,
         phi_dot,
@@ -188,13 +204,13 @@ def sideslip(x: ChassisState) -> float:
     return math.atan2(x.vy, x.vx) if (x.vx or x.vy) else 0.0
 
 
-def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float) -> ChassisState:
-    """Classical Runge-Kutta step of ``h`` [s] with the wheel forces held constant."""
+def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float, grade_pitch: float = 0.0, grade_roll: float = 0.0) -> ChassisState:
+    """Classical Runge-Kutta step of ``h`` [s] with the wheel forces and the grades held constant."""
     if h <= 0.0:
         return x
-    k1 = derivative(p, x, loads)
-    k2 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k1)]), loads)
-    k3 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k2)]), loads)
-    k4 = derivative(p, ChassisState(*[a + h * b for a, b in zip(x, k3)]), loads)
+    k1 = derivative(p, x, loads, grade_pitch, grade_roll)
+    k2 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k1)]), loads, grade_pitch, grade_roll)
+    k3 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k2)]), loads, grade_pitch, grade_roll)
+    k4 = derivative(p, ChassisState(*[a + h * b for a, b in zip(x, k3)]), loads, grade_pitch, grade_roll)
     sixth = h / 6.0
     return ChassisState(*[a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)])

@@ -15,7 +15,7 @@ from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
 from .dynamics import ChassisParams, ChassisState, accelerations, advance, hub_kinematics, sideslip, wheel_loads, wheel_positions
-from .ports import DEFAULTS, FORCE_NAMES, HUB_OUTPUTS, INITIAL_STATE, MAX_WHEELS, PARAMETER_NAMES, PORTS
+from .ports import DEFAULTS, FORCE_NAMES, GRADE_INPUTS, HUB_OUTPUTS, INITIAL_STATE, MAX_WHEELS, PARAMETER_NAMES, PORTS
 
 
 class Chassis(PortSlave):
@@ -27,6 +27,7 @@ class Chassis(PortSlave):
     def __init__(self, **kwargs: Any) -> None:
         self._values: dict[str, float] = {p.name: p.start for p in PORTS if p.causality == "parameter"}
         self._forces = [0.0] * (3 * MAX_WHEELS)
+        self._grades = [0.0, 0.0]  # grade_pitch, grade_roll [rad]
         self._params: ChassisParams | None = None
         self._positions: list[tuple[float, float]] = []
         self._state: ChassisState | None = None
@@ -35,6 +36,9 @@ class Chassis(PortSlave):
 
     def getter(self, port: Port):
         name = port.name
+        if name in GRADE_INPUTS:
+            index = tuple(GRADE_INPUTS).index(name)
+            return lambda: self._grades[index]
         if port.causality == "input":
             index = FORCE_NAMES.index(name)
             return lambda: self._forces[index]
@@ -55,6 +59,13 @@ class Chassis(PortSlave):
 
     def setter(self, port: Port):
         name = port.name
+        if name in GRADE_INPUTS:
+            index = tuple(GRADE_INPUTS).index(name)
+
+            def set_grade(value: float) -> None:
+                self._grades[index] = value
+
+            return set_grade
         if port.causality == "input":
             index = FORCE_NAMES.index(name)
 
@@ -106,14 +117,15 @@ class Chassis(PortSlave):
         self._hubs = None
 
     def step(self, current_time: float, step_size: float) -> bool:
-        self._state = advance(self.params, self._current_state(), self._loads(), step_size)
+        self._state = advance(self.params, self._current_state(), self._loads(), step_size, *self._grades)
         self._hubs = None
         return True
 
     def internal_state(self) -> dict[str, Any]:
-        return {"state": None if self._state is None else list(self._state), "forces": list(self._forces)}
+        return {"state": None if self._state is None else list(self._state), "forces": list(self._forces), "grades": list(self._grades)}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else ChassisState(*values["state"])
         self._forces = list(values["forces"])
+        self._grades = list(values["grades"])
         self._hubs = None

@@ -56,6 +56,10 @@ _PARAMETERS = {
     "pitch_arm": ("m", "CoG height above the pitch axis h_P"),
     "gravity": ("m/s2", "Gravitational acceleration"),
 }
+GRADE_INPUTS = {
+    "grade_pitch": ("rad", "Ground-plane grade about the pitch axis, nose-down positive (SPEC §7); unconnected: level"),
+    "grade_roll": ("rad", "Ground-plane grade about the roll axis, left side up positive (SPEC §7); unconnected: level"),
+}
 PARAMETER_NAMES = tuple(_PARAMETERS)
 INITIAL_STATE = ("X", "Y", "yaw", "yaw_rate", "vx", "vy")
 
@@ -68,6 +72,7 @@ PORTS: list[Port] = [
         for i in range(1, MAX_WHEELS + 1)
         for f, (unit, desc) in _FORCE_INPUTS.items()
     ),
+    *(Port(name, "input", unit, desc, 0.0) for name, (unit, desc) in GRADE_INPUTS.items()),
     *(
         Port(f"wheel{i}.{h}", "output", unit, f"Wheel {i} hub {desc}")
         for i in range(1, MAX_WHEELS + 1)

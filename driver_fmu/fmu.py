@@ -1,7 +1,12 @@
-"""FMI 2.0 co-simulation adapter of the driver schedule (pythonfmu).
+"""FMI 2.0 co-simulation adapter of the driver (pythonfmu).
 
 Its outputs at time t are the schedules evaluated at t, so a tool that knows
 nothing of scenario files replays a maneuver's torque and steering inputs.
+With a target speed in the schedule, ``wheel<i>.drive_torque`` adds each
+wheel's share of the speed hold's torque (SPEC §8), the continuous PI
+controller at the ``vx`` set at t. Its integral advances in ``do_step`` by
+the midpoint rule, with ``vx`` extrapolated to the middle of the step from
+its values at t and at the communication point before.
 """
 
 from __future__ import annotations
@@ -11,53 +16,100 @@ from typing import Any
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .ports import MAX_WHEELS, OUTPUT_NAMES, PORTS
-from .schedule import Schedule, decode_schedules
+from .ports import MAX_WHEELS, PORTS, SPEED_HOLD_PARAMETERS
+from .schedule import DriverProgram, decode_schedules
+from .speed_hold import SpeedHoldGains, advance_integral, hold_torque, limited
 
 
 class DriverSchedule(PortSlave):
-    """Torque and steering of every wheel over time, from a JSON schedule parameter."""
+    """Torque and steering of every wheel over time, from a JSON schedule parameter, with an optional speed hold."""
 
-    description = f"Driver inputs of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules"
+    description = f"Driver of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules, speed hold (SPEC §8)"
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:
-        self._text = ""
-        self._schedules: list[Schedule] | None = None
+        self._values: dict[str, Any] = {p.name: p.start for p in PORTS if p.causality != "output"}
+        self._program: DriverProgram | None = None
         self._time = 0.0
+        self._integral: float | None = None  # speed hold; None until the first step
+        self._previous: float | None = None  # vx at the communication point before
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
-        if port.name == "schedule":
-            return lambda: self._text
-        index = OUTPUT_NAMES.index(port.name)
-        return lambda: self._value(index)
+        name = port.name
+        if port.causality != "output":
+            return lambda: self._values[name]
+        wheel, signal = name.split(".")
+        index = int(wheel[5:]) - 1
+        if signal == "steer":
+            return lambda: self._steer(index)
+        return lambda: self._torque(index, with_hold=signal == "drive_torque")
 
     def setter(self, port: Port):
-        if port.name != "schedule":
+        if port.causality == "output":
             return None
+        name = port.name
 
-        def set_schedule(text: str) -> None:
-            self._text = text
-            self._schedules = None
+        def set_value(value: Any) -> None:
+            self._values[name] = value
+            if name == "schedule":
+                self._program = None
 
-        return set_schedule
+        return set_value
 
-    def _value(self, index: int) -> float:
-        if self._schedules is None:
-            torque, steer = decode_schedules(self._text)
-            self._schedules = [s for pair in zip(torque, steer) for s in pair]
-        return self._schedules[index].at_communication_point(self._time) if index < len(self._schedules) else 0.0
+    @property
+    def program(self) -> DriverProgram:
+        if self._program is None:
+            self._program = decode_schedules(self._values["schedule"])
+        return self._program
+
+    def _gains(self) -> SpeedHoldGains:
+        kp, ki, limit, _ = (self._values[n] for n in SPEED_HOLD_PARAMETERS)
+        return SpeedHoldGains(kp, ki, limit)
+
+    def _held(self) -> float:
+        return self._values["hold_torque0"] if self._integral is None else self._integral
+
+    def _mid_step(self) -> float:
+        """vx extrapolated to the middle of the coming step."""
+        vx = self._values["vx"]
+        return vx if self._previous is None else 1.5 * vx - 0.5 * self._previous
+
+    def _steer(self, wheel: int) -> float:
+        program = self.program
+        return program.steer[wheel].at_communication_point(self._time) if wheel < len(program.steer) else 0.0
+
+    def _torque(self, wheel: int, *, with_hold: bool) -> float:
+        program = self.program
+        if wheel >= len(program.torque):
+            return 0.0
+        t = self._time
+        torque = program.torque[wheel].at_communication_point(t)
+        if not with_hold or program.speed is None:
+            return torque
+        share = program.hold[wheel].at_communication_point(t)
+        if share == 0.0:
+            return torque
+        gains = self._gains()
+        hold = hold_torque(gains, self._held(), program.speed.at_communication_point(t), self._values["vx"])
+        return limited(torque + share * hold, gains.torque_limit)
 
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._time = start_time
 
     def step(self, current_time: float, step_size: float) -> bool:
+        program = self.program
+        if program.speed is not None:
+            target = program.speed.at_communication_point(current_time)
+            self._integral = advance_integral(self._gains(), self._held(), target, self._mid_step(), step_size)
+            self._previous = self._values["vx"]
         self._time = current_time + step_size
         return True
 
     def internal_state(self) -> dict[str, Any]:
-        return {"time": self._time}
+        return {"time": self._time, "integral": self._integral, "previous": self._previous}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._time = values["time"]
+        self._integral = values["integral"]
+        self._previous = values["previous"]

@@ -74,17 +74,42 @@ class Schedule:
         return cls(tuple(float(t) for t in data["times"]), tuple(float(v) for v in data["values"]), data.get("interpolation", "hold"))
 
 
-def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule]) -> str:
-    """The per-wheel torque [N m] and steering [rad] schedules as one JSON text."""
-    if len(torque) != len(steer):
-        raise ValueError("torque and steer need one schedule per wheel each")
-    return json.dumps({"wheels": [{"torque": t.as_dict(), "steer": s.as_dict()} for t, s in zip(torque, steer)]}, separators=(",", ":"))
+def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule], *, speed: Schedule | None = None,
+                     hold: Sequence[Schedule] = ()) -> str:
+    """The per-wheel torque [N m] and steering [rad] schedules as one JSON text; with
+    ``speed``, the speed-hold target [m/s] and each wheel's share ``hold`` of its torque."""
+    if len(torque) != len(steer) or (hold and len(hold) != len(torque)):
+        raise ValueError("torque, steer (and hold) need one schedule per wheel each")
+    wheels = []
+    for i, (t, s) in enumerate(zip(torque, steer)):
+        wheel = {"torque": t.as_dict(), "steer": s.as_dict()}
+        if speed is not None and hold:
+            wheel["hold"] = hold[i].as_dict()
+        wheels.append(wheel)
+    data: dict = {"wheels": wheels}
+    if speed is not None:
+        data["speed"] = speed.as_dict()
+    return json.dumps(data, separators=(",", ":"))
 
 
-def decode_schedules(text: str) -> tuple[list[Schedule], list[Schedule]]:
+@dataclass(frozen=True)
+class DriverProgram:
+    """What the driver unit plays: per-wheel torque, steering and speed-hold share, and the target speed."""
+
+    torque: tuple[Schedule, ...] = ()
+    steer: tuple[Schedule, ...] = ()
+    speed: Schedule | None = None
+    hold: tuple[Schedule, ...] = ()
+
+
+def decode_schedules(text: str) -> DriverProgram:
     """Inverse of :func:`encode_schedules`; an empty text means no wheel is driven or steered."""
     if not text.strip():
-        return [], []
+        return DriverProgram()
     data = json.loads(text)
     wheels = data["wheels"]
-    return [Schedule.from_dict(w["torque"]) for w in wheels], [Schedule.from_dict(w["steer"]) for w in wheels]
+    speed = Schedule.from_dict(data["speed"]) if "speed" in data else None
+    hold = tuple(Schedule.from_dict(w["hold"]) if "hold" in w else Schedule.constant(0.0) for w in wheels) if speed else ()
+    return DriverProgram(
+        tuple(Schedule.from_dict(w["torque"]) for w in wheels), tuple(Schedule.from_dict(w["steer"]) for w in wheels), speed, hold
+    )

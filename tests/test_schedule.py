@@ -2,7 +2,7 @@
 
 import pytest
 
-from driver_fmu.schedule import Schedule, decode_schedules, encode_schedules
+from driver_fmu.schedule import DriverProgram, Schedule, decode_schedules, encode_schedules
 
 
 def test_hold_and_linear_values():
@@ -25,4 +25,8 @@ def test_a_switch_an_ulp_away_is_reached_at_the_communication_point():
 def test_json_round_trip():
     torque = [Schedule((0.0, 3.0), (1.0, 2.0)), Schedule.constant(0.0)]
     steer = [Schedule((0.0,), (0.1,), "linear"), Schedule.constant(0.0)]
-    assert decode_schedules(encode_schedules(torque, steer)) == (torque, steer)
+    assert decode_schedules(encode_schedules(torque, steer)) == DriverProgram(tuple(torque), tuple(steer))
+    speed = Schedule((0.0, 5.0), (1.0, 2.0), "linear")
+    hold = [Schedule.constant(1.0), Schedule((0.0, 4.0), (1.0, 0.0))]
+    assert decode_schedules(encode_schedules(torque, steer, speed=speed, hold=hold)) == DriverProgram(tuple(torque), tuple(steer), speed, tuple(hold))
+    assert decode_schedules("") == DriverProgram()

@@ -14,7 +14,9 @@ from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
 from .ports import PORTS, params_from_values
-from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelInputs, WheelState, WheelUnitParams, advance, outputs
+from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelInputs, WheelState, WheelUnitParams, advance, normal_gravity, outputs
+
+_GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
 
 
 class WheelSuspension(PortSlave):
@@ -26,6 +28,7 @@ class WheelSuspension(PortSlave):
     def __init__(self, **kwargs: Any) -> None:
         self._values = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._inputs = [self._values[name] for name in INPUT_NAMES]
+        self._inputs[_GROUND_GRAVITY] = None  # level ground until a master sets it
         self._params: WheelUnitParams | None = None
         self._state: WheelState | None = None  # None until initialization ends
         self._substep = 0.0
@@ -38,6 +41,8 @@ class WheelSuspension(PortSlave):
             index = OUTPUT_NAMES.index(port.name)
             return lambda: self._outputs()[index]
         name = port.name
+        if name == "ground_gravity":
+            return lambda: normal_gravity(self.params, WheelInputs(*self._inputs))
         return lambda: self._values[name]
 
     def setter(self, port: Port):

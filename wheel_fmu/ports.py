@@ -28,6 +28,8 @@ _INPUTS = [
     Port("steer", "input", "rad", "Steering angle, positive to the left", 0.0),
     Port("torque", "input", "N.m", "Driving torque on the wheel", 0.0),
     Port("terrain_z", "input", "m", "Terrain height under the wheel, from the static contact", 0.0),
+    Port("ground_gravity", "input", "m/s2",
+         "Gravity normal to the ground g_z (SPEC §7); until a master sets it, the parameter gravity (level ground)", 1.62),
 ]
 
 _OUTPUTS = [

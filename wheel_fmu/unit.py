@@ -59,6 +59,12 @@ class WheelInputs(NamedTuple):
     steer: float = 0.0
     torque: float = 0.0
     terrain_z: float = 0.0
+    ground_gravity: float | None = None  # g_z [m/s^2] on a grade (SPEC §7); None: level ground, the parameter gravity
+
+
+def normal_gravity(p: WheelUnitParams, u: WheelInputs) -> float:
+    """g_z, the gravity normal to the ground the wheel stands on [m/s^2]."""
+    return p.gravity if u.ground_gravity is None else u.ground_gravity
 
 
 class WheelOutputs(NamedTuple):
@@ -183,7 +189,7 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     is this state's.
     """
     z_u, vz_u, omega = x
-    hub_z, hub_vz, hub_vx, hub_vy, steer, _torque, terrain_z = u
+    hub_z, hub_vz, hub_vx, hub_vy, steer, _torque, terrain_z, _g_z = u
     fz = suspension_force(p, hub_z, hub_vz, z_u, vz_u)
     load = wheel_load(p, terrain_z, z_u)
     if patch is None or patch.wheel_load != load:
@@ -210,7 +216,7 @@ def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutp
         out = outputs(p, x, u)
     return (
         x[1],
-        (out.wheel_load - out.Fz) / p.unsprung_mass - p.gravity,
+        (out.wheel_load - out.Fz) / p.unsprung_mass - normal_gravity(p, u),
         (u[5] - p.wheel_radius * out.Fx_gross) / p.spin_inertia,
     )
 
@@ -254,6 +260,7 @@ def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: 
     the load at the end of the step.
     """
     m = p.unsprung_mass
+    g_z = normal_gravity(p, u)
     k_s = p.suspension_stiffness
     base = k_s * u.hub_z + p.suspension_damping * u.hub_vz
 
@@ -261,9 +268,11 @@ def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: 
         if in_contact:
             k = k_s + p.radial_stiffness
             f = base + p.radial_stiffness * u.terrain_z
+            if g_z != p.gravity:  # W_0 holds m_u g, the weight is m_u g_z
+                f += m * (p.gravity - g_z)
         else:
             k = k_s
-            f = base - p.sprung_load - m * p.gravity
+            f = base - p.sprung_load - m * g_z
         if k <= 0.0:
             # no spring at all: constant acceleration under the damper, explicit in w
             acc = (f - p.suspension_damping * w0) / m

@@ -21,11 +21,31 @@ DEMO_COMPARISONS = {"compare_accel_coast_6w_8w": ("accel_coast_6w", "accel_coast
 
 
 def _static(args: argparse.Namespace) -> int:
-    from ..rover.static import format_static_table, static_table
+    from ..rover.static import format_grade_table, format_static_table, grade_table, static_table
 
+    for n in args.wheels:
+        if n < 4 or n % 2:
+            return _usage_error(f"--wheels: expected even wheel counts >= 4, got {n}")
+    for deg in args.grade or ():
+        if not 0.0 <= deg < 45.0:
+            return _usage_error(f"--grade: expected grades within 0..45 deg, got {deg:g}")
+    if not 0.0 < args.slip_limit <= 1.0:
+        return _usage_error(f"--slip-limit: expected a slip within (0, 1], got {args.slip_limit:g}")
     rows = static_table(tuple(args.wheels))
-    print(json.dumps(rows, indent=2) if args.json else format_static_table(rows))
+    if args.grade:
+        grades = grade_table(args.wheels, args.grade, args.slip_limit)
+        for row, climb in zip(rows, grades):
+            row.update(climb)
+        text = format_static_table(rows) + "\n\n" + format_grade_table(grades)
+    else:
+        text = format_static_table(rows)
+    print(json.dumps(rows, indent=2) if args.json else text)
     return 0
+
+
+def _usage_error(message: str) -> int:
+    print(f"rover-cosim: {message}", file=sys.stderr)
+    return 2
 
 
 def _is_ssp(path: str) -> bool:
@@ -194,6 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     static = sub.add_parser("static", help="static wheel load, sinkage, resistances and T_min per configuration (Table 5.4)")
     static.add_argument("--wheels", type=int, nargs="+", default=[4, 6, 8], help="wheel counts (even, >= 4)")
+    static.add_argument("--grade", type=float, nargs="+", metavar="DEG",
+                        help="steady straight climbs of these grades [deg]: T_grade, wheel loads, slips, and the gradeability (SPEC §8)")
+    static.add_argument("--slip-limit", type=float, default=1.0, help="slip limit of the gradeability (default 1, the soil's limit)")
     static.add_argument("--json", action="store_true", help="print JSON instead of a table")
     static.set_defaults(handler=_static)
 

@@ -118,7 +118,7 @@ def run_scenario(
                 raise ScenarioError(scenario.file, "units", "--reference solves the project's own equations; it cannot stand in for third-party FMUs")
             result = simulate_reference(
                 system.rover, inputs, initial_speed=scenario.initial_speed, stop_time=scenario.duration,
-                output_interval=scenario.output_interval or scenario.step_size,
+                output_interval=scenario.output_interval or scenario.step_size, terrain=scenario.terrain,
             )
             result.to_csv(csv)
             summary["steps"] = None

@@ -9,25 +9,27 @@ in the README with a complete example; ``scenarios/`` holds the thesis' maneuver
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from chassis_fmu.dynamics import wheel_label
+from driver_fmu.speed_hold import DEFAULT_TORQUE_LIMIT, speed_hold_gains
+from terrain_fmu.ground import GroundPlane, ground
+from terrain_fmu.surface import Terrain
 from wheel_fmu.soil import Soil
 
-from ..rover.inputs import DriveInputs, Schedule
+from ..rover.inputs import DriveInputs, Schedule, SpeedHold
 from ..rover.run import COUPLINGS, EXTRAPOLATIONS
 from ..rover.spec import PortMapping, SystemSpec, UnitSpec
+from ..rover.static import climb_torque
 from ..rover.topology import ParameterChange
 from ..rover.vehicle import Rover
+from .tables import ScenarioError, Table, read_toml
+from .terrain_section import read_terrain
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+__all__ = ["Scenario", "ScenarioError", "load_scenario", "read_toml", "scenario_from_data"]
 
 KINDS = ("maneuver", "static")
 DRIVES = ("AWD", "FWD", "RWD")
@@ -45,109 +47,6 @@ _SIGNED = {"roll_arm", "pitch_arm"}
 _POSITIVE = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "wheel_radius", "wheel_width",
              "spin_inertia", "natural_frequency", "radial_stiffness", "sprung_load", "v_eps", "spin_tolerance", "gravity",
              "k_phi", "unit_weight", "shear_modulus"}
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be run: ``file: key: what was expected``."""
-
-    def __init__(self, file: Path | str, key: str, expected: str) -> None:
-        self.file, self.key, self.expected = str(file), key, expected
-        super().__init__(f"{file}: {key}: {expected}" if key else f"{file}: {expected}")
-
-
-class _Table:
-    """A TOML table being read: every key must be consumed, or it is an error."""
-
-    def __init__(self, data: Mapping[str, Any], path: str, file: Path) -> None:
-        self.data = dict(data)
-        self.path = path
-        self.file = file
-        self.seen: set[str] = set()
-
-    def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
-
-    def error(self, name: str, expected: str) -> ScenarioError:
-        return ScenarioError(self.file, self.key(name), expected)
-
-    def has(self, name: str) -> bool:
-        return name in self.data
-
-    def raw(self, name: str, default: Any = None) -> Any:
-        self.seen.add(name)
-        return self.data.get(name, default)
-
-    def number(self, name: str, default: float | None = None, *, required: bool = False, positive: bool = False,
-               minimum: float | None = None, maximum: float | None = None) -> float | None:
-        if name not in self.data:
-            if required:
-                raise self.error(name, "missing; expected a number")
-            self.seen.add(name)
-            return default
-        value = self.raw(name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(name, f"expected a number, got {type(value).__name__} {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.error(name, f"expected a finite number, got {value!r}")
-        if positive and value <= 0.0:
-            raise self.error(name, f"expected a positive number, got {value!r}")
-        if minimum is not None and value < minimum:
-            raise self.error(name, f"expected a number >= {minimum:g}, got {value!r}")
-        if maximum is not None and value > maximum:
-            raise self.error(name, f"expected a number <= {maximum:g}, got {value!r}")
-        return value
-
-    def integer(self, name: str, default: int | None = None, *, required: bool = False) -> int | None:
-        if name not in self.data:
-            if required:
-                raise self.error(name, "missing; expected an integer")
-            self.seen.add(name)
-            return default
-        value = self.raw(name)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(name, f"expected an integer, got {type(value).__name__} {value!r}")
-        return value
-
-    def string(self, name: str, default: str | None = None, *, choices: tuple[str, ...] | None = None, required: bool = False) -> str | None:
-        if name not in self.data:
-            if required:
-                raise self.error(name, "missing; expected a string" + (f" (one of {', '.join(choices)})" if choices else ""))
-            self.seen.add(name)
-            return default
-        value = self.raw(name)
-        if not isinstance(value, str):
-            raise self.error(name, f"expected a string, got {type(value).__name__} {value!r}")
-        if choices and value not in choices:
-            raise self.error(name, f"expected one of {', '.join(choices)}, got {value!r}")
-        return value
-
-    def table(self, name: str) -> _Table:
-        value = self.raw(name, {})
-        if not isinstance(value, Mapping):
-            raise self.error(name, f"expected a table, got {type(value).__name__} {value!r}")
-        return _Table(value, self.key(name), self.file)
-
-    def numbers(self, name: str, *, required: bool = True) -> list[float]:
-        if name not in self.data:
-            if required:
-                raise self.error(name, "missing; expected a list of numbers")
-            self.seen.add(name)
-            return []
-        value = self.raw(name)
-        if not isinstance(value, list) or not value:
-            raise self.error(name, f"expected a non-empty list of numbers, got {value!r}")
-        out = []
-        for i, v in enumerate(value):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-                raise ScenarioError(self.file, f"{self.key(name)}[{i}]", f"expected a finite number, got {v!r}")
-            out.append(float(v))
-        return out
-
-    def done(self) -> None:
-        unknown = sorted(set(self.data) - self.seen)
-        if unknown:
-            raise self.error(unknown[0], "unknown key" + (f" (known here: {', '.join(sorted(self.seen))})" if self.seen else ""))
 
 
 @dataclass(frozen=True)
@@ -179,6 +78,10 @@ class Scenario:
     record: tuple[str, ...] | None = None
     record_format: str = "csv"
     static_wheels: tuple[int, ...] = (4, 6, 8)
+    terrain: Terrain | None = None
+    terrain_summary: dict[str, Any] = field(default_factory=dict)
+    speed: Schedule | None = None  # speed-hold target [m/s]
+    driver: dict[str, float] = field(default_factory=dict)  # speed-hold settings of [driver]
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -194,7 +97,10 @@ class Scenario:
             "steer": {"times": list(self.steer.times), "values_deg": [math.degrees(v) for v in self.steer.values],
                       "interpolation": self.steer.interpolation},
             "events": list(self.events), "record": list(self.record) if self.record else None, "record_format": self.record_format,
-            "static_wheels": list(self.static_wheels),
+            "static_wheels": list(self.static_wheels), "terrain": self.terrain_summary,
+            "speed": None if self.speed is None else {"times": list(self.speed.times), "values_kmh": [v * 3.6 for v in self.speed.values],
+                                                      "interpolation": self.speed.interpolation},
+            "driver": self.driver,
         }
 
     # --- mapping onto the system API ---------------------------------------
@@ -244,10 +150,12 @@ class Scenario:
         zero = Schedule.constant(0.0)
         driven = self.driven_wheels()
         torques = [torque if i in driven else zero for i in range(1, n + 1)]
+        shares = [Schedule.constant(1.0) if i in driven else zero for i in range(1, n + 1)]
         for ev in self.events:
             if "motor_failure" in ev:
                 index = ev["wheel_index"]
                 torques[index - 1] = _cut_at(torques[index - 1], ev["time"])
+                shares[index - 1] = _cut_at(shares[index - 1], ev["time"])
         front, rear = (1, 2), (n - 1, n)
         steers = []
         for i in range(1, n + 1):
@@ -257,7 +165,28 @@ class Scenario:
                 steers.append(self.steer.scaled(-1.0))
             else:
                 steers.append(zero)
-        return DriveInputs(tuple(torques), tuple(steers))
+        return DriveInputs(tuple(torques), tuple(steers), speed_hold=self._speed_hold(rover, tuple(shares)))
+
+    def _speed_hold(self, rover: Rover, shares: tuple[Schedule, ...]) -> SpeedHold | None:
+        """The speed hold of ``[inputs.speed]``; its integral starts at the steady torque of the
+        grade under the start pose (the throttle a driver would hold), per driven wheel."""
+        if self.speed is None:
+            return None
+        driven = len(self.driven_wheels())
+        settings = self.driver
+        gains = speed_hold_gains(rover.chassis.planar_mass, rover.wheels[0].wheel_radius, driven,
+                                 bandwidth=settings.get("speed_bandwidth", 0.5), torque_limit=settings.get("torque_limit", DEFAULT_TORQUE_LIMIT))
+        gains = replace(gains, gain=settings.get("speed_gain", gains.gain), integral_gain=settings.get("speed_integral_gain", gains.integral_gain))
+        grade = 0.0
+        if self.terrain is not None:
+            start = ground(self.terrain, GroundPlane(rover.positions()), 0.0, 0.0, 0.0, rover.wheels[0].wheel_radius, rover.chassis.gravity)
+            grade = -start.grade_pitch
+        if self.initial_speed != 0.0:
+            torque0 = climb_torque(rover, grade, driven=driven) * math.copysign(1.0, self.initial_speed)
+        else:  # at rest the soil resists nothing: hold the rover against the slope
+            ch = rover.chassis
+            torque0 = rover.wheels[0].wheel_radius * ch.planar_mass * ch.gravity * math.sin(grade) / driven
+        return SpeedHold(self.speed, gains, shares, min(max(torque0, -gains.torque_limit), gains.torque_limit))
 
     def parameter_events(self) -> list[ParameterChange]:
         return [ParameterChange(ev["time"], ev["unit_name"], ev["parameter"], ev["value"]) for ev in self.events if "parameter" in ev]
@@ -273,7 +202,8 @@ class Scenario:
                 parameters=dict(unit.get("parameters", {})),
             )
         wheels = tuple(specs.get(f"wheel{i}", UnitSpec()) for i in range(1, self.n_wheels + 1))
-        return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, initial_speed=self.initial_speed, fmu_dir=fmu_dir)
+        return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, terrain=self.terrain,
+                          terrain_unit=specs.get("terrain", UnitSpec()), initial_speed=self.initial_speed, fmu_dir=fmu_dir)
 
 
 def _cut_at(schedule: Schedule, t: float) -> Schedule:
@@ -289,7 +219,7 @@ def _cut_at(schedule: Schedule, t: float) -> Schedule:
     return Schedule((*times, t) if times else (t,), (*values, 0.0) if times else (0.0,), "hold")
 
 
-def _schedule(table: _Table, values_key: str, *, degrees: bool = False) -> Schedule:
+def _schedule(table: Table, values_key: str, *, degrees: bool = False) -> Schedule:
     times = table.numbers("times")
     values = table.numbers(values_key)
     interpolation = table.string("interpolation", "hold", choices=("hold", "linear"))
@@ -309,7 +239,32 @@ def _schedule(table: _Table, values_key: str, *, degrees: bool = False) -> Sched
     return Schedule(tuple(times), tuple(values), interpolation)
 
 
-def _overrides(table: _Table, allowed: set[str]) -> dict[str, float]:
+def _speed_schedule(table: Table) -> Schedule:
+    """``[inputs.speed]``: the target speed, as ``values_kmh`` or ``values`` [m/s]."""
+    if table.has("values") == table.has("values_kmh"):
+        raise table.error("values_kmh", "expected the target speeds as values_kmh or as values [m/s] (one of them)")
+    key = "values_kmh" if table.has("values_kmh") else "values"
+    schedule = _schedule(table, key)
+    limit = 72.0 if key == "values_kmh" else 20.0
+    for i, v in enumerate(schedule.values):
+        if abs(v) > limit:
+            raise ScenarioError(table.file, f"{table.key(key)}[{i}]", f"expected a speed within +-{limit:g}, got {v:g}")
+    return schedule.scaled(KMH) if key == "values_kmh" else schedule
+
+
+def _driver_settings(table: Table, speed: Schedule | None) -> dict[str, float]:
+    """``[driver]``: the speed hold's bandwidth [rad/s] or gains, and the motor torque limit [N m]."""
+    out = {}
+    for key in ("speed_bandwidth", "speed_gain", "speed_integral_gain", "torque_limit"):
+        if table.has(key):
+            if speed is None:
+                raise table.error(key, "a speed-hold setting needs a target speed [inputs.speed]")
+            out[key] = table.number(key, positive=key in ("speed_bandwidth", "torque_limit"), minimum=0.0)
+    table.done()
+    return out
+
+
+def _overrides(table: Table, allowed: set[str]) -> dict[str, float]:
     out = {}
     for key in list(table.data):
         if key not in allowed:
@@ -322,14 +277,14 @@ def _overrides(table: _Table, allowed: set[str]) -> dict[str, float]:
     return out
 
 
-def _port_map(table: _Table) -> dict[str, Any]:
+def _port_map(table: Table) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in table.data.items():
         table.seen.add(key)
         if isinstance(value, str):
             out[key] = value
         elif isinstance(value, Mapping):
-            sub = _Table(value, table.key(key), table.file)
+            sub = Table(value, table.key(key), table.file)
             variable = sub.string("variable", required=True)
             scale = sub.number("scale", 1.0)
             offset = sub.number("offset", 0.0)
@@ -351,22 +306,10 @@ def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: f
     return scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size)
 
 
-def read_toml(file: Path) -> dict[str, Any]:
-    """The TOML document in ``file``, or :class:`ScenarioError` naming the file."""
-    if not file.is_file():
-        raise ScenarioError(file, "", "no such scenario file")
-    try:
-        return tomllib.loads(file.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(file, "", f"not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(file, "", "not a text file") from None
-
-
 def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:
     """Check a scenario given as parsed TOML; ``file`` names it in errors and
     anchors its relative FMU paths."""
-    top = _Table(data, "", file)
+    top = Table(data, "", file)
     name = top.string("name", file.stem)
     description = top.string("description", "")
     kind = top.string("kind", "maneuver", choices=KINDS)
@@ -406,13 +349,13 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     per_wheel: dict[int | str, dict[str, float]] = {}
     for ref in [k for k, v in wheel_table.data.items() if isinstance(v, Mapping)]:
         sub = wheel_table.table(ref)
-        values = _overrides(_Table({k: v for k, v in sub.data.items() if k != "soil"}, sub.path, file), _WHEEL_KEYS)
+        values = _overrides(Table({k: v for k, v in sub.data.items() if k != "soil"}, sub.path, file), _WHEEL_KEYS)
         if "soil" in sub.data:
             values.update({f"soil.{k}": v for k, v in _overrides(sub.table("soil"), _SOIL_KEYS).items()})
         key = int(ref) if ref.isdigit() else ref
         probe.wheel_index(key, wheel_table.key(ref))  # a wheel this rover has
         per_wheel[key] = values
-    wheel_all = _overrides(_Table({k: v for k, v in wheel_table.data.items() if not isinstance(v, Mapping)}, wheel_table.path, file), _WHEEL_KEYS)
+    wheel_all = _overrides(Table({k: v for k, v in wheel_table.data.items() if not isinstance(v, Mapping)}, wheel_table.path, file), _WHEEL_KEYS)
 
     run = top.table("run")
     duration = run.number("duration", required=True, positive=True)
@@ -434,16 +377,19 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     steer = _schedule(steer_table, "values_deg", degrees=True) if steer_table.data else Schedule.constant(0.0)
     if steering == "none" and any(v != 0.0 for v in steer.values):
         raise steer_table.error("values_deg", "the vehicle has steering = 'none', so the steering input must stay 0")
+    speed = _speed_schedule(inputs.table("speed")) if inputs.has("speed") else None
     inputs.done()
+    driver = _driver_settings(top.table("driver"), speed)
+    terrain, terrain_summary = read_terrain(top.table("terrain"))
 
     units: dict[str, dict[str, Any]] = {}
     units_table = top.table("units")
     for unit_name in list(units_table.data):
         sub = units_table.table(unit_name)
-        if unit_name != "chassis":
+        if unit_name not in ("chassis", "terrain"):
             ref = unit_name[5:] if unit_name.startswith("wheel") and unit_name[5:].isdigit() else None
             if ref is None or not 1 <= int(ref) <= wheels:
-                raise units_table.error(unit_name, f"expected 'chassis' or wheel1..wheel{wheels}")
+                raise units_table.error(unit_name, f"expected 'chassis', 'terrain' or wheel1..wheel{wheels}")
         entry: dict[str, Any] = {}
         fmu = sub.string("fmu", "default")
         if fmu != "default":
@@ -465,7 +411,7 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     for i, ev in enumerate(raw_events):
         if not isinstance(ev, Mapping):
             raise ScenarioError(file, f"events[{i}]", f"expected a table, got {ev!r}")
-        t = _Table(ev, f"events[{i}]", file)
+        t = Table(ev, f"events[{i}]", file)
         time = t.number("time", required=True, minimum=0.0, maximum=duration)
         if t.has("motor_failure"):
             ref = t.raw("motor_failure")
@@ -496,5 +442,5 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     return Scenario(
         file, name, description, kind, wheels, duration, step, output_interval, coupling, extrapolation, initial_speed, drive,
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
-        record_format=record_format,
+        record_format=record_format, terrain=terrain, terrain_summary=terrain_summary, speed=speed, driver=driver,
     )

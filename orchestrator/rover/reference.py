@@ -16,6 +16,9 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from chassis_fmu import dynamics as chassis
+from driver_fmu.speed_hold import advance_integral, hold_torque, limited
+from terrain_fmu.ground import Ground, GroundPlane, ground
+from terrain_fmu.surface import Terrain
 from wheel_fmu import unit as wheel
 
 from ..cosim.results import RunResult
@@ -25,33 +28,81 @@ N_CHASSIS = len(chassis.ChassisState._fields)
 N_WHEEL = len(wheel.WheelState._fields)
 
 # Chassis outputs of SPEC §5 beyond the states.
+TERRAIN_MAX_STEP = 0.01  # [s]
 _TIME_EPS = 1e-9  # [s] output instants this close to a switching instant are taken at it
 
 CHASSIS_OUTPUTS = (*chassis.ChassisState._fields, "ax", "ay", "sideslip")
 
 
-def _evaluate(rover, positions, y: np.ndarray, t: float, inputs: DriveInputs):
-    """Wheel inputs and outputs and the chassis force resultants at state ``y``."""
-    cs = chassis.ChassisState(*y[:N_CHASSIS].tolist())
-    torques, steers, terrain = inputs.at(t)
-    flat = y[N_CHASSIS:].tolist()
-    units = []
-    for i, (params, (xi, yi)) in enumerate(zip(rover.wheels, positions)):
-        ws = wheel.WheelState(*flat[N_WHEEL * i: N_WHEEL * (i + 1)])
-        u = wheel.WheelInputs(*chassis.hub_kinematics(cs, xi, yi), steers[i], torques[i], terrain[i])
-        units.append((params, ws, u, wheel.outputs(params, ws, u)))
-    loads = chassis.wheel_loads(positions, [o.Fx for *_, o in units], [o.Fy for *_, o in units], [o.Fz for *_, o in units])
-    return cs, units, loads
+class _Model:
+    """The rover's equations at one state: the same functions the FMUs call."""
+
+    def __init__(self, rover, inputs: DriveInputs, terrain: Terrain | None) -> None:
+        self.rover = rover
+        self.inputs = inputs
+        self.positions = rover.positions()
+        self.terrain = terrain
+        self.plane = GroundPlane(self.positions) if terrain is not None else None
+        self.hold = inputs.speed_hold
+        self.n_states = N_CHASSIS + N_WHEEL * rover.n_wheels + (1 if self.hold is not None else 0)
+
+    def ground(self, cs: chassis.ChassisState) -> Ground | None:
+        if self.terrain is None:
+            return None
+        return ground(self.terrain, self.plane, cs.X, cs.Y, cs.yaw, self.rover.wheels[0].wheel_radius, self.rover.chassis.gravity)
+
+    def torques(self, t: float, y: np.ndarray, vx: float) -> list[float]:
+        torques, _, _ = self.inputs.at(t)
+        hold = self.hold
+        if hold is None:
+            return torques
+        u = hold_torque(hold.gains, float(y[-1]), hold.target(t), vx)
+        return [limited(T + share(t) * u, hold.gains.torque_limit) if share(t) != 0.0 else T for T, share in zip(torques, hold.share)]
+
+    def evaluate(self, y: np.ndarray, t: float):
+        """Chassis state, ground, per-wheel (params, state, inputs, outputs) and force resultants."""
+        cs = chassis.ChassisState(*y[:N_CHASSIS].tolist())
+        _, steers, terrain_z = self.inputs.at(t)
+        torques = self.torques(t, y, cs.vx)
+        g = self.ground(cs)
+        flat = y[N_CHASSIS: N_CHASSIS + N_WHEEL * self.rover.n_wheels].tolist()
+        units = []
+        for i, (params, (xi, yi)) in enumerate(zip(self.rover.wheels, self.positions)):
+            ws = wheel.WheelState(*flat[N_WHEEL * i: N_WHEEL * (i + 1)])
+            tz, g_z = (terrain_z[i], None) if g is None else (g.terrain_z[i], g.gravity[2])
+            u = wheel.WheelInputs(*chassis.hub_kinematics(cs, xi, yi), steers[i], torques[i], tz, g_z)
+            units.append((params, ws, u, wheel.outputs(params, ws, u)))
+        loads = chassis.wheel_loads(self.positions, [o.Fx for *_, o in units], [o.Fy for *_, o in units], [o.Fz for *_, o in units])
+        return cs, g, units, loads
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        cs, g, units, loads = self.evaluate(y, t)
+        grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
+        dy = list(chassis.derivative(self.rover.chassis, cs, loads, *grades))
+        for params, ws, u, out in units:
+            dy.extend(wheel.derivative(params, ws, u, out))
+        hold = self.hold
+        if hold is not None:
+            integral = float(y[-1])
+            target = hold.target(t)
+            # the continuous form of advance_integral: frozen while it would push into the limit
+            moved = advance_integral(hold.gains, integral, target, cs.vx, 1.0)
+            dy.append(0.0 if moved == integral else hold.gains.integral_gain * (target - cs.vx))
+        return np.array(dy)
 
 
-def _sparsity(n_wheels: int) -> lil_matrix:
-    n = N_CHASSIS + N_WHEEL * n_wheels
+def _sparsity(n_wheels: int, speed_hold: bool) -> lil_matrix:
+    n = N_CHASSIS + N_WHEEL * n_wheels + (1 if speed_hold else 0)
     pattern = lil_matrix((n, n), dtype=int)
     pattern[:N_CHASSIS, :] = 1
     for i in range(n_wheels):
         rows = slice(N_CHASSIS + N_WHEEL * i, N_CHASSIS + N_WHEEL * (i + 1))
         pattern[rows, :N_CHASSIS] = 1
         pattern[rows, rows] = 1
+        if speed_hold:
+            pattern[rows, n - 1] = 1
+    if speed_hold:
+        pattern[n - 1, :] = 1
     return pattern
 
 
@@ -66,39 +117,42 @@ def simulate_reference(
     method: str = "Radau",
     rtol: float = 1e-8,
     atol: float = 1e-9,
-    max_step: float = math.inf,
+    max_step: float | None = None,
+    terrain: Terrain | None = None,
 ) -> RunResult:
     """Solve the rover's equations from static equilibrium at ``initial_speed`` [m/s].
 
     Every wheel starts rolling without slip (r omega = v0) unless
-    ``initial_omega`` [rad/s] is given. Signals are sampled every
+    ``initial_omega`` [rad/s] is given. ``terrain``: the ground (SPEC §7;
+    None: level). A speed hold in ``inputs`` is solved as the continuous PI
+    controller the driver unit samples. ``max_step`` [s] bounds the solver's
+    step: by default none on level ground, :data:`TERRAIN_MAX_STEP` on a
+    terrain, whose kinks and lift-offs a large step would leap over into
+    divergence. Signals are sampled every
     ``output_interval`` [s] and carry the names the co-simulation records.
     """
     if inputs.n_wheels != rover.n_wheels:
         raise ValueError(f"inputs for {inputs.n_wheels} wheels given to a {rover.n_wheels}-wheel rover")
-    positions = rover.positions()
+    model = _Model(rover, inputs, terrain)
     n = rover.n_wheels
-    y0 = np.zeros(N_CHASSIS + N_WHEEL * n)
+    y0 = np.zeros(model.n_states)
     y0[chassis.ChassisState._fields.index("vx")] = initial_speed
     for i, params in enumerate(rover.wheels):
         omega = initial_omega[i] if initial_omega is not None else initial_speed / params.wheel_radius
         y0[N_CHASSIS + N_WHEEL * i + 2] = omega
-
-    def rhs_at(t: float, y: np.ndarray, t_inputs: float) -> np.ndarray:
-        cs, units, loads = _evaluate(rover, positions, y, t_inputs, inputs)
-        dy = list(chassis.derivative(rover.chassis, cs, loads))
-        for params, ws, u, out in units:
-            dy.extend(wheel.derivative(params, ws, u, out))
-        return np.array(dy)
+    if inputs.speed_hold is not None:
+        y0[-1] = inputs.speed_hold.torque0
 
     n_out = int(round(stop_time / output_interval))
     t_out = np.array([k * output_interval for k in range(n_out + 1)])
     edges = [0.0, *inputs.breakpoints(0.0, stop_time), stop_time]
     states = np.empty((len(t_out), len(y0)))
     states[0] = y0
+    if max_step is None:
+        max_step = math.inf if terrain is None else TERRAIN_MAX_STEP
     options = dict(method=method, rtol=rtol, atol=atol, max_step=max_step)
     if method in ("Radau", "BDF"):
-        options["jac_sparsity"] = _sparsity(n)
+        options["jac_sparsity"] = _sparsity(n, inputs.speed_hold is not None)
     y = y0
     for t_a, t_b in zip(edges, edges[1:]):
         # Inputs of the segment [t_a, t_b): a schedule switching at t_b must
@@ -109,27 +163,36 @@ def simulate_reference(
         # scipy's finite-difference Jacobian probes huge steps across the slip
         # ratio's kinks and warns of overflows it then discards.
         with np.errstate(over="ignore", invalid="ignore"):
-            sol = solve_ivp(lambda t, yy, lo=t_a, hi=t_last: rhs_at(t, yy, min(max(t, lo), hi)), (t_a, t_b), y, t_eval=t_eval, **options)
+            sol = solve_ivp(lambda t, yy, lo=t_a, hi=t_last: model.rhs(min(max(t, lo), hi), yy), (t_a, t_b), y, t_eval=t_eval, **options)
         if not sol.success:
             raise RuntimeError(f"reference solver failed in [{t_a}, {t_b}] s: {sol.message}")
         states[inside] = sol.y[:, :-1].T
         y = sol.y[:, -1]
         states[np.abs(t_out - t_b) <= _TIME_EPS] = y
-    return _signals(rover, positions, t_out, states, inputs)
+    return _signals(model, t_out, states)
 
 
-def _signals(rover, positions, t_out: np.ndarray, states: np.ndarray, inputs: DriveInputs) -> RunResult:
+def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
+    rover = model.rover
     names = [f"chassis.{v}" for v in CHASSIS_OUTPUTS]
     for i in range(1, rover.n_wheels + 1):
         names += [f"wheel{i}.{v}" for v in wheel.OUTPUT_NAMES]
         names += [f"wheel{i}.{v}" for v in ("torque", "steer")]
+        if model.terrain is not None:
+            names += [f"wheel{i}.terrain_z", f"wheel{i}.rim_height"]
+    if model.terrain is not None:
+        names += ["terrain.grade_pitch", "terrain.grade_roll", "terrain.ground_z"]
     table = np.empty((len(t_out), len(names)))
     for k, (t, y) in enumerate(zip(t_out, states)):
-        cs, units, loads = _evaluate(rover, positions, y, float(t), inputs)
+        cs, g, units, loads = model.evaluate(y, float(t))
         ax, ay = chassis.accelerations(rover.chassis, loads)
         row = [*cs, ax, ay, chassis.sideslip(cs)]
-        for _params, _ws, u, out in units:
+        for i, (_params, _ws, u, out) in enumerate(units):
             row += [*out, u.torque, u.steer]
+            if g is not None:
+                row += [g.terrain_z[i], g.rim_height[i]]
+        if g is not None:
+            row += [g.grade_pitch, g.grade_roll, g.ground_z]
         table[k] = row
     return RunResult(t_out, {name: table[:, j].copy() for j, name in enumerate(names)}, {"solver": "reference"})
 

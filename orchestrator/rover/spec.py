@@ -4,6 +4,7 @@ onto the port contract of SPEC §5, and the parameter values each unit gets.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -13,13 +14,16 @@ from pathlib import Path
 from chassis_fmu import ports as chassis_ports
 from driver_fmu import ports as driver_ports
 from fmu_common.ports import BASE_UNITS, Port
+from terrain_fmu import ports as terrain_ports
+from terrain_fmu.surface import Terrain
 from wheel_fmu import ports as wheel_ports
 
 from .vehicle import Rover
 
 CHASSIS = "chassis"
 DRIVER = "driver"
-DEFAULT_FMUS = {CHASSIS: "Chassis.fmu", "wheel": "WheelSuspension.fmu", DRIVER: "DriverSchedule.fmu"}
+TERRAIN = "terrain"
+DEFAULT_FMUS = {CHASSIS: "Chassis.fmu", "wheel": "WheelSuspension.fmu", DRIVER: "DriverSchedule.fmu", TERRAIN: "Terrain.fmu"}
 
 # Ports a unit must offer (directly or through its port map); the rest of the
 # contract is optional: recorded or set when present.
@@ -75,6 +79,8 @@ class SystemSpec:
     chassis: UnitSpec = field(default_factory=UnitSpec)
     wheels: tuple[UnitSpec, ...] = ()
     driver: UnitSpec = field(default_factory=UnitSpec)
+    terrain: Terrain | None = None  # None: level homogeneous ground, no terrain unit
+    terrain_unit: UnitSpec = field(default_factory=UnitSpec)
     initial_speed: float = 0.0  # [m/s]
     initial_omega: Sequence[float] | None = None  # [rad/s], default r omega = v0
     fmu_dir: Path | None = None  # where the default FMUs are; None: default_fmu_dir()
@@ -90,13 +96,16 @@ class SystemSpec:
         return self.rover.n_wheels
 
     def unit_names(self) -> list[str]:
-        return [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1)), DRIVER]
+        names = [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1)), DRIVER]
+        return names + [TERRAIN] if self.terrain is not None else names
 
     def unit(self, name: str) -> UnitSpec:
         if name == CHASSIS:
             return self.chassis
         if name == DRIVER:
             return self.driver
+        if name == TERRAIN:
+            return self.terrain_unit
         return self.wheels[int(name[5:]) - 1]
 
     def fmu_path(self, name: str) -> Path:
@@ -104,14 +113,16 @@ class SystemSpec:
         spec = self.unit(name)
         if spec.fmu is not None:
             return Path(spec.fmu)
-        kind = name if name in (CHASSIS, DRIVER) else "wheel"
+        kind = name if name in (CHASSIS, DRIVER, TERRAIN) else "wheel"
         return (self.fmu_dir or default_fmu_dir()) / DEFAULT_FMUS[kind]
 
-    def contract_parameters(self, name: str) -> dict[str, float]:
+    def contract_parameters(self, name: str) -> dict[str, float | str]:
         """Parameter values this configuration gives unit ``name``, by contract name."""
         v0 = self.initial_speed
         if name == DRIVER:
             return {}
+        if name == TERRAIN:
+            return terrain_parameters(self.rover, self.terrain)
         if name == CHASSIS:
             values = chassis_ports.parameter_values(self.rover.chassis)
             values["vx0"] = v0
@@ -124,10 +135,21 @@ class SystemSpec:
         return values
 
 
+def terrain_parameters(rover: Rover, terrain: Terrain | None) -> dict[str, float | str]:
+    """The terrain unit's parameters for ``rover`` on ``terrain``, by contract name."""
+    values: dict[str, float | str] = {"n_wheels": rover.n_wheels, "wheel_radius": rover.wheels[0].wheel_radius,
+                                      "gravity": rover.chassis.gravity}
+    for i, (x, y) in enumerate(rover.positions(), start=1):
+        values[f"wheel{i}.x"] = x
+        values[f"wheel{i}.y"] = y
+    values["terrain"] = json.dumps((terrain or Terrain()).as_dict(), separators=(",", ":"))
+    return values
+
+
 def contract_ports(name: str) -> dict[str, Port]:
-    """The contract ports of a unit by name (``chassis``, ``wheel<i>`` or ``driver``)."""
-    table = chassis_ports.PORTS if name == CHASSIS else driver_ports.PORTS if name == DRIVER else wheel_ports.PORTS
-    return {p.name: p for p in table}
+    """The contract ports of a unit by name (``chassis``, ``wheel<i>``, ``driver`` or ``terrain``)."""
+    tables = {CHASSIS: chassis_ports.PORTS, DRIVER: driver_ports.PORTS, TERRAIN: terrain_ports.PORTS}
+    return {p.name: p for p in tables.get(name, wheel_ports.PORTS)}
 
 
 def unit_exponents(unit: str) -> tuple[tuple[str, int], ...]:

@@ -1,8 +1,15 @@
-"""Static analysis of the thesis' §5.1: the wheel at its static load (Table 5.4)."""
+"""Static analysis: the wheel at its static load (the thesis' §5.1, Table 5.4), steady climbs and gradeability (SPEC §7-8)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import brentq, fsolve
+
+from wheel_fmu.soil import contact, traction
 
 from .vehicle import Rover
 
@@ -25,4 +32,147 @@ def format_static_table(rows: list[dict[str, float]]) -> str:
             f"{r['n_wheels']:>3} {r['wheel_load']:>9.1f} {r['sinkage'] * 1e3:>13.1f} {math.degrees(r['entry_angle']):>12.2f} "
             f"{r['contact_length'] * 1e3:>8.1f} {r['Rc']:>8.1f} {r['Rb']:>8.1f} {r['minimum_torque']:>12.1f}"
         )
+    return "\n".join(lines)
+
+
+# --- steady climbs and gradeability (SPEC §7-8) -----------------------------
+
+GRADE_LIMIT = math.radians(45.0)
+
+
+class SteadyClimb(NamedTuple):
+    """A straight climb of a constant grade at constant speed, every wheel at the same torque."""
+
+    grade: float  # [rad]
+    torque: float  # T_grade per wheel [N m]
+    wheel_load: tuple[float, ...]  # [N], wheel 1 first
+    slip: tuple[float, ...]  # steady slip ratio of each wheel; nan where the soil cannot carry T/r
+    pitch: float  # chassis pitch relative to the ground plane [rad]
+
+    @property
+    def feasible(self) -> bool:
+        return all(math.isfinite(s) for s in self.slip)
+
+
+def _loads_on_grade(rover: Rover, grade: float) -> tuple[list[float], float]:
+    """Wheel loads [N] and chassis pitch [rad] of the rover at rest-equivalent balance
+    on ``grade``: heave, pitch (Eq. 2.42 with theta'' = 0, a_x = g sin grade) and each
+    unsprung mass in equilibrium, with the suspension and soil springs of SPEC §3."""
+    ch = rover.chassis
+    g_z = ch.gravity * math.cos(grade)
+    a_x = ch.gravity * math.sin(grade)  # F_X / m of the steady climb
+    positions = rover.positions()
+
+    def loads(z: float, pitch: float) -> tuple[list[float], list[float]]:
+        springs, weights = [], []
+        for w, (x, _y) in zip(rover.wheels, positions):
+            hub = z - x * pitch
+            k_s, k_t = w.suspension_stiffness, w.radial_stiffness
+            # unsprung balance W0 - k_t z_u - (W_s0 - k_s (hub - z_u)) - m_u g_z = 0
+            z_u = (w.static_wheel_load - w.sprung_load - w.unsprung_mass * g_z + k_s * hub) / (k_t + k_s)
+            springs.append(w.sprung_load - k_s * (hub - z_u))
+            weights.append(max(w.static_wheel_load - k_t * z_u, 0.0))
+        return springs, weights
+
+    def residual(v: np.ndarray) -> list[float]:
+        z, pitch = v
+        springs, _ = loads(z, pitch)
+        heave = sum(springs) - ch.sprung_mass * g_z
+        moment = (-ch.sprung_mass * a_x * ch.pitch_arm * math.cos(pitch) + ch.sprung_mass * g_z * ch.pitch_arm * math.sin(pitch)
+                  - sum(x * f for (x, _), f in zip(positions, springs)))
+        return [heave, moment]
+
+    solution = fsolve(residual, [0.0, 0.0], xtol=1e-13, full_output=True)
+    z, pitch = solution[0]
+    return loads(z, pitch)[1], float(pitch)
+
+
+def steady_slip(params, wheel_load: float, gross_traction: float) -> float:
+    """The slip ratio at which a wheel at ``wheel_load`` [N] develops ``gross_traction`` [N]
+    straight ahead; nan if it cannot at any slip up to 1."""
+    patch = contact(wheel_load, params.wheel_radius, params.wheel_width, params.soil)
+
+    def excess(s: float) -> float:  # rim speed 1 m/s, the hub at 1 - s
+        return traction(patch, 1.0, 1.0 - s, 0.0, params.soil, params.v_eps).Fx_gross - gross_traction
+
+    if excess(1.0) < 0.0:
+        return math.nan
+    if excess(0.0) >= 0.0:
+        return 0.0
+    return brentq(excess, 0.0, 1.0, xtol=1e-14, rtol=1e-14)
+
+
+def climb_torque(rover: Rover, grade: float, weights: Sequence[float] | None = None, *, driven: int | None = None) -> float:
+    """The equal torque [N m] of ``driven`` wheels (default all) in a steady straight climb of
+    ``grade`` [rad] (negative: downhill); ``weights``: the wheel loads, if known."""
+    if not abs(grade) < GRADE_LIMIT:
+        raise ValueError(f"grade must be within +-45 deg, got {math.degrees(grade):.6g} deg")
+    ch = rover.chassis
+    if weights is None:
+        weights = _loads_on_grade(rover, grade)[0]
+    resistance = 0.0
+    for w, load in zip(rover.wheels, weights):
+        patch = contact(load, w.wheel_radius, w.wheel_width, w.soil)
+        resistance += patch.compaction_resistance + patch.bulldozing_resistance
+    # N T / r - sum(R_c + R_b) = m g sin(grade): each wheel's gross traction is T / r
+    return rover.wheels[0].wheel_radius * (ch.planar_mass * ch.gravity * math.sin(grade) + resistance) / (driven or rover.n_wheels)
+
+
+def steady_climb(rover: Rover, grade: float) -> SteadyClimb:
+    """T_grade of SPEC §8 on ``grade`` [rad]: the equal wheel torque of a steady straight
+    climb, with each wheel's load and slip. Every wheel is driven."""
+    if not 0.0 <= grade < GRADE_LIMIT:
+        raise ValueError(f"grade must be within 0..45 deg, got {math.degrees(grade):.6g} deg")
+    weights, pitch = _loads_on_grade(rover, grade)
+    torque = climb_torque(rover, grade, weights)
+    slips = tuple(steady_slip(w, load, torque / w.wheel_radius) for w, load in zip(rover.wheels, weights))
+    return SteadyClimb(grade, torque, tuple(weights), slips, pitch)
+
+
+def gradeability(rover: Rover, slip_limit: float = 1.0) -> float:
+    """The steepest grade [rad] the rover climbs steadily with every wheel at slip <= ``slip_limit``."""
+    if not 0.0 < slip_limit <= 1.0:
+        raise ValueError(f"slip limit must be within (0, 1], got {slip_limit}")
+
+    def climbs(grade: float) -> bool:
+        point = steady_climb(rover, grade)
+        return point.feasible and max(point.slip) <= slip_limit
+
+    low, high = 0.0, GRADE_LIMIT * (1.0 - 1e-9)
+    if not climbs(low):
+        return 0.0
+    if climbs(high):
+        return high
+    while high - low > 1e-7:
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if climbs(mid) else (low, mid)
+    return low
+
+
+def grade_table(wheel_counts: Sequence[int], grades_deg: Sequence[float], slip_limit: float = 1.0) -> list[dict]:
+    """Per configuration: its gradeability and, per grade, T_grade, loads and slips (JSON-able; slips None where infeasible)."""
+    rows = []
+    for n in wheel_counts:
+        rover = Rover.default(n)
+        climbs = []
+        for deg in grades_deg:
+            p = steady_climb(rover, math.radians(deg))
+            climbs.append({"grade_deg": deg, "T_grade": p.torque, "wheel_load": list(p.wheel_load),
+                           "slip": [s if math.isfinite(s) else None for s in p.slip], "feasible": p.feasible})
+        rows.append({"n_wheels": n, "slip_limit": slip_limit, "gradeability_deg": math.degrees(gradeability(rover, slip_limit)),
+                     "grades": climbs})
+    return rows
+
+
+def format_grade_table(rows: list[dict]) -> str:
+    lines = [f"{'N':>3} {'grade [deg]':>11} {'T_grade [N m]':>14} {'W front..rear [N]':>28} {'slip front..rear':>24}"]
+    for row in rows:
+        n = row["n_wheels"]
+        for c in row["grades"]:
+            loads = c["wheel_load"]
+            slips = c["slip"]
+            load_text = f"{loads[0]:.0f} .. {loads[n - 1]:.0f}"
+            slip_text = "cannot climb" if not c["feasible"] else f"{slips[0]:.3f} .. {slips[n - 1]:.3f}"
+            lines.append(f"{n:>3} {c['grade_deg']:>11.1f} {c['T_grade']:>14.1f} {load_text:>28} {slip_text:>24}")
+        lines.append(f"{n:>3} gradeability at slip <= {row['slip_limit']:g}: {row['gradeability_deg']:.2f} deg")
     return "\n".join(lines)

@@ -22,16 +22,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from chassis_fmu.ports import HUB_OUTPUTS
+from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS
+from driver_fmu.ports import SPEED_HOLD_PARAMETERS
 from driver_fmu.schedule import encode_schedules
+from terrain_fmu.ports import POSE
 
 from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signal, System, Unit
 from ..fmi import FmuError, FmuFile, Variable
 from .inputs import DriveInputs
-from .spec import CHASSIS, DRIVER, REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, PortMapping, SystemSpec, contract_ports, unit_exponents
+from .spec import CHASSIS, DRIVER, REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, TERRAIN, PortMapping, SystemSpec, contract_ports, unit_exponents
 
 FORCES = ("Fx", "Fy", "Fz")
 DRIVER_SIGNALS = ("torque", "steer")
+GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 
 # Limits no rover state reaches; past them the run has diverged.
 HUB_POSITION_BOUND = 100.0  # [m]
@@ -112,11 +115,11 @@ def resolve_port(unit: str, fmu: FmuFile, contract: str, mapping: PortMapping, c
     return Port(contract, var, var.factor * mapping.scale, var.factor * mapping.offset + var.offset)
 
 
-def _connect(source_unit: str, source: Port, target_unit: str, target: Port) -> Connection:
+def _connect(source_unit: str, source: Port, target_unit: str, target: Port, predictor: str | None = None) -> Connection:
     # contract c = (SI_source - O_s) / S_s, SI_target = S_t c + O_t
     factor = target.scale / source.scale
     return Connection((source_unit, source.variable.name), (target_unit, target.variable.name),
-                      factor, target.offset - factor * source.offset)
+                      factor, target.offset - factor * source.offset, predictor=predictor)
 
 
 def _signal(name: str, unit: str, port: Port) -> Signal:
@@ -142,16 +145,27 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
     return fmus
 
 
-def contract_port_list(name: str, n: int, *, diagnostics: bool = True) -> list[tuple[str, str, bool]]:
-    """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the optional outputs too."""
+def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False,
+                       speed_hold: bool = False) -> list[tuple[str, str, bool]]:
+    """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
+    optional outputs too; ``terrain``: on a terrain unit's ground; ``speed_hold``: the driver holds the speed."""
     contract = contract_ports(name)
     if name == CHASSIS:
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
         wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
+        wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
         return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
     if name == DRIVER:
-        return [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
-    wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS] + [("terrain_z", "input", False)]
+        wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
+        return wanted + [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)] + [("vx", "input", True)] if speed_hold else wanted
+    if name == TERRAIN:
+        wanted = [(p, "input", True) for p in POSE]
+        wanted += [(f"wheel{i}.{p}", "output", True) for i in range(1, n + 1) for p in GROUND_INPUTS]
+        wanted += [(g, "output", True) for g in GRADE_INPUTS]
+        wanted += [(f"wheel{i}.rim_height", "output", False) for i in range(1, n + 1)]
+        return wanted + [("ground_z", "output", False)]
+    wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS]
+    wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
     wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
     if diagnostics:
         wanted += [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
@@ -159,12 +173,26 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True) -> list[t
 
 
 def wheel_capacity(name: str, unit_spec, fmu: FmuFile) -> int:
-    """How many wheels the chassis or driver unit in ``fmu`` has ports for (through its port map)."""
-    per_wheel = [*FORCES, *HUB_OUTPUTS] if name == CHASSIS else list(DRIVER_SIGNALS)
+    """How many wheels the chassis, driver or terrain unit in ``fmu`` has ports for (through its port map)."""
+    per_wheel = {CHASSIS: [*FORCES, *HUB_OUTPUTS], DRIVER: list(DRIVER_SIGNALS), TERRAIN: list(GROUND_INPUTS)}[name]
     n = 0
     while all(unit_spec.mapping(f"wheel{n + 1}.{p}").variable in fmu.variables for p in per_wheel):
         n += 1
     return n
+
+
+def _driver_parameters(unit_spec, fmu: FmuFile, inputs: DriveInputs, problems: list[str]) -> dict[str, object]:
+    hold = inputs.speed_hold
+    if hold is None:
+        return {unit_spec.mapping("schedule").variable: encode_schedules(inputs.torque, inputs.steer)}
+    values: dict[str, object] = {unit_spec.mapping("schedule").variable: encode_schedules(
+        inputs.torque, inputs.steer, speed=hold.target, hold=hold.share)}
+    for name, value in zip(SPEED_HOLD_PARAMETERS, (hold.gains.gain, hold.gains.integral_gain, hold.gains.torque_limit, hold.torque0)):
+        variable = unit_spec.mapping(name).variable
+        if variable not in fmu.variables:
+            problems.append(f"{DRIVER} ({fmu.path.name}): no parameter {variable!r}: the driver unit cannot hold a speed")
+        values[variable] = value
+    return values
 
 
 def rover_system(spec: SystemSpec, inputs: DriveInputs, *, record_diagnostics: bool = True) -> RoverSystem:
@@ -201,13 +229,15 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         fmu = fmus.get(name)
         if fmu is None:
             continue
-        if name in (CHASSIS, DRIVER):
+        if name in (CHASSIS, DRIVER, TERRAIN):
             capacity = wheel_capacity(name, unit_spec, fmu)
             if capacity < spec.n_wheels:
                 problems.append(f"{name} ({fmu.path.name}): has ports for {capacity} wheels, the rover has {spec.n_wheels}")
                 continue
         found: dict[str, Port] = {}
-        for port_name, causality, required in contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics):
+        ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
+                                          speed_hold=inputs.speed_hold is not None)
+        for port_name, causality, required in ports_wanted:
             mapping = unit_spec.mapping(port_name)
             if not required and mapping.variable not in fmu.variables:
                 continue  # optional ports the unit lacks are skipped
@@ -226,8 +256,8 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 found[contract_name] = port
                 parameters[var.name] = port.raw(value) if var.is_real else value
         if name == DRIVER:
-            parameters[unit_spec.mapping("schedule").variable] = encode_schedules(inputs.torque, inputs.steer)
-        if name.startswith("wheel") and unit_spec.mapping("terrain_z").variable in fmu.variables:
+            parameters.update(_driver_parameters(unit_spec, fmu, inputs, problems))
+        if name.startswith("wheel") and spec.terrain is None and unit_spec.mapping("terrain_z").variable in fmu.variables:
             terrain = inputs.terrain_z[int(name[5:]) - 1]
             if len(set(terrain.values)) > 1:
                 problems.append(f"{name}: a terrain height that varies in time needs a terrain unit; give a constant")
@@ -259,8 +289,24 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             connections.append(_connect(name, wheel[force], CHASSIS, chassis[f"{name}.{force}"]))
             bounds.append(Bound(name, wheel[force].variable.name, FORCE_BOUND))
         for s in DRIVER_SIGNALS:
-            connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{s}"], name, wheel[s]))
+            source = "drive_torque" if s == "torque" and inputs.speed_hold is not None else s
+            connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
+        if spec.terrain is not None:
+            terrain = ports[TERRAIN]
+            for g in GROUND_INPUTS:
+                connections.append(_connect(TERRAIN, terrain[f"{name}.{g}"], name, wheel[g]))
+            signals += [_signal(f"{name}.{p}", TERRAIN, terrain[f"{name}.{p}"]) for p in ("terrain_z", "rim_height") if f"{name}.{p}" in terrain]
         signals += [_signal(f"{name}.{p.contract}", name, p) for p in wheel.values() if p.variable.causality == "output"]
         signals += [_signal(f"{name}.{s}", name, wheel[s]) for s in DRIVER_SIGNALS]
+    if spec.terrain is not None:
+        terrain = ports[TERRAIN]
+        # The terrain is stateless and its outputs are predicted over the step where they are used;
+        # it must see the pose of the communication point, or that prediction would count twice.
+        connections += [_connect(CHASSIS, chassis[p], TERRAIN, terrain[p], predictor="hold") for p in POSE]
+        connections += [_connect(TERRAIN, terrain[g], CHASSIS, chassis[g]) for g in GRADE_INPUTS]
+        signals += [_signal(f"terrain.{p}", TERRAIN, terrain[p]) for p in (*GRADE_INPUTS, "ground_z") if p in terrain]
+    if inputs.speed_hold is not None:
+        # the driver extrapolates the speed to mid-step itself (driver_fmu.fmu)
+        connections.append(_connect(CHASSIS, chassis["vx"], DRIVER, ports[DRIVER]["vx"], predictor="hold"))
     files = {f.path.resolve(): f for f in fmus.values()}
     return RoverSystem(System(units, connections, signals, bounds), files, ports, skipped)
