@@ -57,8 +57,8 @@ def _run(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     if _is_ssp(args.scenario):
-        if args.wheels is not None or args.reference:
-            raise ValueError(f"{args.scenario}: --wheels and --reference apply to scenario files, not to an SSP archive")
+        if args.wheels is not None or args.reference or args.animate:
+            raise ValueError(f"{args.scenario}: --wheels, --reference and --animate apply to scenario files, not to an SSP archive")
         out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
         outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
         _report_run(args, out)
@@ -69,7 +69,7 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
     try:
-        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force)
+        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force, animate=args.animate)
     except (ConfigurationError, FmuError) as exc:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
@@ -229,6 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.add_argument("--no-report", action="store_true", help="no report.html")
+    run.add_argument("--animate", action="store_true",
+                     help="also write figures/animation.mp4 of the rover on the terrain (ffmpeg; else animation.gif through Pillow)")
     run.set_defaults(handler=_run)
 
     report = sub.add_parser("report", help="write a run folder's report.html: one self-contained page (figures, key figures, interactive plots)")

@@ -24,6 +24,7 @@ from ..rover.figures import FIGURE_POINTS
 GROUPS = {
     "Trajectory": ("trajectory",),
     "Chassis motion": ("velocity", "acceleration", "pitch", "roll", "yaw"),
+    "Terrain": ("terrain", "elevation", "drive_power", "terrain_z"),
     "Per-wheel signals": ("wheel_load", "sinkage", "Fx_wheel", "Fy_wheel", "slip", "slip_angle", "traction", "omega"),
     "Inputs": ("inputs",),
     "Step size": ("step_size",),

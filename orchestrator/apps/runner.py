@@ -16,11 +16,12 @@ from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResu
 from ..cosim.run import MAX_STEPS
 from ..fmi import FmuError
 from ..rover.figures import FIGURE_POINTS, plot_run, recorded_wheels
-from ..rover.key_figures import KeyFigures, key_figures
+from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
 from ..rover.run import run_cosimulation
 from ..rover.spec import default_fmu_dir
 from ..rover.static import format_static_table, static_table
+from ..rover.terrain_figures import animate_run, plot_terrain_run
 from ..ssp import SspError, read_ssp
 from ..tools.build import build_fmus, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
@@ -76,6 +77,7 @@ def run_scenario(
     figures: bool = True,
     log=print,
     force: bool = False,
+    animate: bool = False,
 ) -> RunOutcome:
     """Run ``scenario`` and write ``results.csv`` (or ``results.parquet``), ``summary.json`` and
     ``figures/`` into ``out_dir``.
@@ -152,7 +154,15 @@ def run_scenario(
     except Exception as exc:  # anything else still leaves a summary behind
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
     summary["wall_time_s"] = wallclock.perf_counter() - t0
-    return _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
+    outcome = _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
+    if result is not None and len(result.time) > 1 and (figures and scenario.terrain is not None or animate):
+        positions = system.rover.positions()
+        title = f"{scenario.name} ({scenario.n_wheels} wheels)"
+        if figures and scenario.terrain is not None:
+            plot_terrain_run(result, scenario.terrain, positions, out / "figures", title)
+        if animate:
+            log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
+    return outcome
 
 
 
@@ -164,6 +174,7 @@ def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status
     if result is not None:
         if n_wheels is not None and "key_figures" not in summary:
             summary["key_figures"] = key_figures(result, n_wheels)
+        summary["motion"] = motion(summary.get("key_figures") or {})
         summary["recorded_until"] = float(result.time[-1]) if len(result.time) else None
     _write_json(out / "summary.json", summary)
     if figures and n_wheels is not None and result is not None and len(result.time) > 1:
@@ -236,6 +247,8 @@ def print_summary(outcome: RunOutcome, stream=sys.stdout) -> None:
         lines.append(
             f"  wall time {s['wall_time_s']:.2f} s" + (f", {steps} steps" if steps else "") + (f", real-time factor {rtf:.1f}" if rtf else "")
         )
+    if s.get("motion"):
+        lines.append(f"  {'motion at the end':<22} {s['motion']}")
     for key, value in s.get("key_figures", {}).items():
         lines.append(f"  {key:<22} {value:.6g}")
     lines.append(f"  results in {outcome.out_dir}/")

@@ -50,6 +50,7 @@ WHEEL_FIGURES: dict[str, Signal] = {
     "slip_angle": Signal("slip_angle", "slip angle α [deg]", DEG),
     "traction": Signal("traction", "gross traction H [N]"),
     "omega": Signal("omega", "wheel angular velocity ω [rad/s]"),
+    "terrain_z": Signal("terrain_z", "terrain height under the wheel above the ground plane [mm]", 1e3),
 }
 
 

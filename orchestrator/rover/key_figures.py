@@ -15,8 +15,9 @@ _BLOCK = 1024  # samples folded in at a time
 
 class KeyFigures:
     """Distance travelled [m], final position [m], heading [deg] and speed [m/s], peak yaw
-    rate [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], and the energy
-    the motors delivered, the integral of sum(T omega) [J] (trapezoids between samples).
+    rate [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], the energy
+    the motors delivered, the integral of sum(T omega) [J] (trapezoids between samples),
+    that energy per metre travelled [J/m] and the final sum of the motor torques [N m].
 
     A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
     """
@@ -99,7 +100,25 @@ class KeyFigures:
             figures["peak_slip"] = peaks["abs_slip"]
         if self._power and figures["duration"] > 0:
             figures["motor_energy"] = self._energy
+            figures["final_drive_torque"] = float(sum(last[a] for a, _ in self._power))
+            if self._distance > 0.0:
+                figures["energy_per_metre"] = self._energy / self._distance
         return figures
+
+
+STANDSTILL = 0.01  # [m/s] below this the rover counts as standing (the default v_eps)
+
+
+def motion(figures: dict[str, float]) -> str | None:
+    """How the run ended: ``moving``, ``stalled`` (standing with torque applied), ``at rest``
+    (standing, no torque) or ``sliding back`` (moving against the torque); None if unknown."""
+    if "final_vx" not in figures:
+        return None
+    vx = figures["final_vx"]
+    torque = figures.get("final_drive_torque", 0.0)
+    if abs(vx) < STANDSTILL:
+        return "stalled" if abs(torque) > 1.0 else "at rest"
+    return "sliding back" if vx * torque < 0.0 else "moving"
 
 
 def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:
