@@ -49,7 +49,7 @@ from typing import Any
 from .scenario import ScenarioError, read_toml, scenario_from_data
 
 KEY_FIGURES = ("distance_travelled", "final_heading_deg", "peak_yaw_rate_deg_s", "min_wheel_load", "max_wheel_load", "peak_sinkage",
-               "peak_slip", "motor_energy")
+               "peak_slip", "motor_energy", "energy_per_metre", "final_vx", "final_drive_torque")
 _TOP_KEYS = {"name", "description", "base", "keep_runs", "grid", "monte_carlo"}
 
 
@@ -244,10 +244,12 @@ def run_case(study_dir: str, case: dict[str, Any], data: dict[str, Any], keep_ru
                 run_report(out)
         row["status"] = outcome.status
         row["error"] = outcome.reason or ""
+        row["motion"] = outcome.summary.get("motion") or ""
         figures = outcome.summary.get("key_figures", {})
     except Exception as exc:  # a failing case is recorded, the others go on
         row["status"] = "failed"
         row["error"] = f"{type(exc).__name__}: {exc}"
+        row["motion"] = ""
         figures = {}
     row["wall_time_s"] = wallclock.perf_counter() - t0
     row.update({k: figures.get(k, math.nan) for k in KEY_FIGURES})
@@ -276,7 +278,7 @@ def run_study(study: Study, out_dir: str | Path, *, scheduler: str | None = None
     table = out / "study.csv"
     done = _read_done(table)
     todo = [c for c in study.cases if done.get(case_id(c), {}).get("status") != "ok"]
-    columns = ["case", *study.axes, "status", "error", "wall_time_s", *KEY_FIGURES]
+    columns = ["case", *study.axes, "status", "error", "motion", "wall_time_s", *KEY_FIGURES]
     rows = [r for r in done.values() if r.get("status") == "ok"]
     log(f"{study.name}: {len(study.cases)} cases, {len(study.cases) - len(todo)} already done, {len(todo)} to run")
     if todo:

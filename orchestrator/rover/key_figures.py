@@ -101,24 +101,30 @@ class KeyFigures:
         if self._power and figures["duration"] > 0:
             figures["motor_energy"] = self._energy
             figures["final_drive_torque"] = float(sum(last[a] for a, _ in self._power))
+        if self._columns["slip"]:
+            figures["final_peak_slip"] = float(np.abs(last[self._columns["slip"]]).max())
             if self._distance > 0.0:
                 figures["energy_per_metre"] = self._energy / self._distance
         return figures
 
 
 STANDSTILL = 0.01  # [m/s] below this the rover counts as standing (the default v_eps)
+SPINNING = 0.95  # |slip| from which a wheel counts as spinning (or locked, braking)
 
 
 def motion(figures: dict[str, float]) -> str | None:
     """How the run ended: ``moving``, ``stalled`` (standing with torque applied), ``at rest``
-    (standing, no torque) or ``sliding back`` (moving against the torque); None if unknown."""
+    (standing, no torque) or ``sliding back`` (moving against the torque), with
+    ``, wheels spinning`` when a wheel's |slip| is at least :data:`SPINNING`; None if unknown."""
     if "final_vx" not in figures:
         return None
     vx = figures["final_vx"]
     torque = figures.get("final_drive_torque", 0.0)
     if abs(vx) < STANDSTILL:
-        return "stalled" if abs(torque) > 1.0 else "at rest"
-    return "sliding back" if vx * torque < 0.0 else "moving"
+        state = "stalled" if abs(torque) > 1.0 else "at rest"
+    else:
+        state = "sliding back" if vx * torque < 0.0 else "moving"
+    return state + (", wheels spinning" if figures.get("final_peak_slip", 0.0) >= SPINNING else "")
 
 
 def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:

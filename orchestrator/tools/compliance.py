@@ -37,10 +37,12 @@ class Check:
 
 
 def unit_kind(fmu: FmuFile) -> str | None:
-    """'chassis', 'wheel' or 'driver' for an FMU that offers that unit's contract ports."""
+    """'chassis', 'wheel', 'driver' or 'terrain' for an FMU that offers that unit's contract ports."""
     names = fmu.variables
     if "wheel1.hub_z" in names or "wheel1.Fx" in names:
         return "chassis"
+    if "wheel1.terrain_z" in names and "grade_pitch" in names:
+        return "terrain"
     if "hub_vx" in names or ("Fx" in names and "torque" in names):
         return "wheel"
     if "schedule" in names and "wheel1.torque" in names:
@@ -58,17 +60,19 @@ def contract_checks(fmu: FmuFile) -> Check:
     if kind == "driver":
         return Check("port contract", SKIP, "driver schedule: no contract of its own")
     problems: list[str] = []
-    name = "chassis" if kind == "chassis" else "wheel1"
+    name = kind if kind in ("chassis", "terrain") else "wheel1"
     contract = contract_ports(name)
     n = 4
-    while kind == "chassis" and f"wheel{n + 2}.hub_z" in fmu.variables:
+    per_wheel = {"chassis": "hub_z", "terrain": "terrain_z"}.get(kind)
+    while per_wheel and f"wheel{n + 2}.{per_wheel}" in fmu.variables:
         n += 2
     wanted = [(port, causality) for port, causality, _ in contract_port_list(name, n)]
     for port, causality in wanted:
         resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
         return Check("port contract", FAIL, f"{len(problems)} problem(s): " + "; ".join(p.split(": ", 1)[-1] for p in problems[:5]))
-    return Check("port contract", PASS, f"every {kind} port of SPEC §5, with causality and unit")
+    section = "§7" if kind == "terrain" else "§5"
+    return Check("port contract", PASS, f"every {kind} port of SPEC {section}, with causality and unit")
 
 
 def _child(path: str) -> list[Check]:
