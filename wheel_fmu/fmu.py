@@ -14,7 +14,7 @@ from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
 from .ports import PORTS, params_from_values
-from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelInputs, WheelState, WheelUnitParams, advance, normal_gravity, outputs
+from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelInputs, WheelState, WheelUnitParams, advance, initial_state, normal_gravity, outputs
 
 _GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
 
@@ -74,7 +74,7 @@ class WheelSuspension(PortSlave):
         return self._params
 
     def _current_state(self) -> WheelState:
-        return self._state if self._state is not None else WheelState(0.0, 0.0, self._values["omega0"])
+        return self._state if self._state is not None else initial_state(self.params, self._values["omega0"])
 
     def _outputs(self):
         if self._out is None:
@@ -82,7 +82,7 @@ class WheelSuspension(PortSlave):
         return self._out
 
     def initialized(self) -> None:
-        self._state = WheelState(0.0, 0.0, self._values["omega0"])
+        self._state = initial_state(self.params, self._values["omega0"])
         self._out = None
 
     def step(self, current_time: float, step_size: float) -> bool:

@@ -66,6 +66,7 @@ _UNIT_PARAMETERS = {
     "v_eps": ("m/s", "Regularising speed of the slip ratio, slip angle and resistance direction"),
     "max_substep": ("s", "Largest internal integration step; 0: no cap"),
     "spin_tolerance": ("1", "Relative local error allowed on the wheel spin per internal step"),
+    "shear_damping_ratio": ("1", "Transient slip only: damping of the shear displacement rates, fraction of critical (SPEC §11)"),
 }
 _SOIL_PARAMETERS = {
     "n": ("1", "Sinkage exponent n"),
@@ -83,22 +84,26 @@ _PARAMETERS = [
     *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name))) for name, (unit, desc) in _UNIT_PARAMETERS.items()),
     *(Port(f"soil.{name}", "parameter", unit, desc, float(getattr(_DEFAULTS.soil, name))) for name, (unit, desc) in _SOIL_PARAMETERS.items()),
     Port("omega0", "parameter", "rad/s", "Initial wheel spin rate", 0.0),
+    Port("transient_slip", "parameter", "1", "Slip model: 0 steady (SPEC §3), 1 transient, shear displacements as states (SPEC §11)",
+         0, variability="fixed", type="Integer"),
 ]
 
 PORTS: list[Port] = [*_INPUTS, *_OUTPUTS, *_PARAMETERS]
 
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
-assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil"}
+assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip"}
 assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
 
 
 def parameter_values(p: WheelUnitParams) -> dict[str, float]:
     """FMU parameter values of a unit's parameters (``omega0`` excluded)."""
-    values = {name: float(getattr(p, name)) for name in _UNIT_PARAMETERS}
+    values: dict[str, float | int] = {name: float(getattr(p, name)) for name in _UNIT_PARAMETERS}
     values.update({f"soil.{name}": float(getattr(p.soil, name)) for name in _SOIL_PARAMETERS})
+    if p.transient_slip:  # the FMU's default is the steady model; a third-party unit need not know the option
+        values["transient_slip"] = 1
     return values
 
 
 def params_from_values(values: dict[str, float]) -> WheelUnitParams:
     soil = Soil(**{name: values[f"soil.{name}"] for name in _SOIL_PARAMETERS})
-    return WheelUnitParams(soil=soil, **{name: values[name] for name in _UNIT_PARAMETERS})
+    return WheelUnitParams(soil=soil, transient_slip=bool(values["transient_slip"]), **{name: values[name] for name in _UNIT_PARAMETERS})

@@ -13,7 +13,15 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from .soil import Contact, Fx_gross_and_derivative, Soil, contact, sinkage, traction
+from .soil import Contact, Fx_gross_and_derivative, Soil, Traction, contact, sinkage, slip_angle, slip_ratio, traction
+from .transient import (
+    resistance_damping,
+    resistance_direction,
+    resistance_direction_rate,
+    shear_damping,
+    shear_rates,
+    traction_from_shear,
+)
 
 
 @dataclass(frozen=True)
@@ -23,6 +31,9 @@ class WheelUnitParams:
     ``sprung_load`` is this wheel's static share of the sprung weight, m_s g / N.
     ``max_substep`` caps the internal integration step [s] (0: no cap);
     ``spin_tolerance`` is the relative local error allowed on the wheel spin.
+    ``transient_slip`` selects the transient slip model of SPEC §11 (shear
+    displacements as states, :mod:`wheel_fmu.transient`) over the steady one of
+    §3; ``shear_damping_ratio`` is that model's damping of the shear rates.
     """
 
     unsprung_mass: float = 100.0
@@ -37,6 +48,8 @@ class WheelUnitParams:
     v_eps: float = 0.01
     max_substep: float = 0.0
     spin_tolerance: float = 1e-4
+    shear_damping_ratio: float = 0.5
+    transient_slip: bool = False
     soil: Soil = field(default_factory=Soil)
 
     @property
@@ -49,6 +62,22 @@ class WheelState(NamedTuple):
     z_unsprung: float = 0.0
     vz_unsprung: float = 0.0
     omega: float = 0.0
+    shear_x: float = 0.0  # transient slip only: shear displacements j_x, j_y [m]
+    shear_y: float = 0.0
+    resistance_direction: float = 0.0  # transient slip only: sigma of the resistances [-]
+
+
+def state_size(p: WheelUnitParams) -> int:
+    """How many of :class:`WheelState`'s fields the unit integrates."""
+    return 6 if p.transient_slip else 3
+
+
+def initial_state(p: WheelUnitParams, omega0: float) -> WheelState:
+    """Static equilibrium, spinning at ``omega0`` [rad/s] without slip (the resistances
+    of the transient model already opposing that rolling)."""
+    if not p.transient_slip:
+        return WheelState(0.0, 0.0, omega0)
+    return WheelState(0.0, 0.0, omega0, 0.0, 0.0, (omega0 > 0.0) - (omega0 < 0.0))
 
 
 class WheelInputs(NamedTuple):
@@ -168,15 +197,18 @@ def to_body_frame(fx_w: float, fy_w: float, steer: float) -> tuple[float, float]
     return fx_w * c - fy_w * s, fx_w * s + fy_w * c
 
 
-def net_wheel_forces(patch: Contact, Fx_gross: float, Fy_gross: float, alpha: float, v_xw: float, v_eps: float) -> tuple[float, float]:
+def net_wheel_forces(patch: Contact, Fx_gross: float, Fy_gross: float, alpha: float, v_xw: float, v_eps: float,
+                     direction: float | None = None) -> tuple[float, float]:
     """Net wheel-frame forces (Eq. 3.24-3.25) with resistances opposing the motion.
 
     The longitudinal resistance takes the sign of the travel direction through
-    tanh(v/v_eps), so it vanishes at rest; the lateral bulldozing term uses the
-    signed sin(alpha) (SPEC §3 decision) so it opposes sliding either way.
+    tanh(v/v_eps), so it vanishes at rest (or ``direction``, the transient
+    model's state); the lateral bulldozing term uses the signed sin(alpha)
+    (SPEC §3 decision) so it opposes sliding either way.
     """
     rb = patch.bulldozing_resistance
-    direction = math.tanh(v_xw / v_eps)
+    if direction is None:
+        direction = math.tanh(v_xw / v_eps)
     fx = Fx_gross - (patch.compaction_resistance + rb * math.cos(alpha)) * direction
     fy = Fy_gross + rb * math.sin(alpha)
     return fx, fy
@@ -188,15 +220,26 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     ``patch`` may carry a contact computed before; it is used only if its load
     is this state's.
     """
-    z_u, vz_u, omega = x
+    z_u, vz_u, omega, shear_x, shear_y, sigma = x
     hub_z, hub_vz, hub_vx, hub_vy, steer, _torque, terrain_z, _g_z = u
     fz = suspension_force(p, hub_z, hub_vz, z_u, vz_u)
     load = wheel_load(p, terrain_z, z_u)
     if patch is None or patch.wheel_load != load:
         patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
     v_xw, v_yw = to_wheel_frame(hub_vx, hub_vy, steer)
-    tr = traction(patch, p.wheel_radius * omega, v_xw, v_yw, p.soil, p.v_eps)
-    fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
+    rim_speed = p.wheel_radius * omega
+    if p.transient_slip:
+        rates = shear_rates(rim_speed, v_xw, v_yw, shear_x, shear_y, patch.contact_length, p.v_eps)
+        damping = shear_damping(patch, p.soil, p.spin_inertia, p.wheel_radius, p.shear_damping_ratio)
+        tr = Traction(slip_ratio(rim_speed, v_xw, p.v_eps), slip_angle(v_xw, v_yw, p.v_eps),
+                      *traction_from_shear(patch, shear_x, shear_y, p.soil, rates, damping))
+    else:
+        tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
+    if p.transient_slip:
+        fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps, sigma)
+        fx_w -= resistance_damping(patch, p.static_wheel_load, p.gravity, p.shear_damping_ratio) * (v_xw - abs(v_xw) * sigma)
+    else:
+        fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
     fx, fy = to_body_frame(fx_w, fy_w, steer)
     rc = patch.compaction_resistance
     rb = patch.bulldozing_resistance
@@ -207,18 +250,24 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     )
 
 
-def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutputs | None = None) -> tuple[float, float, float]:
-    """Time derivative of the state (SPEC §3): (dz_u/dt, dvz_u/dt, domega/dt).
+def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutputs | None = None) -> tuple[float, ...]:
+    """Time derivative of the :func:`state_size` integrated states (SPEC §3, §11):
+    (dz_u/dt, dvz_u/dt, domega/dt[, dj_x/dt, dj_y/dt]).
 
     Pass ``out = outputs(p, x, u)`` when it is at hand, to skip recomputing it.
     """
     if out is None:
         out = outputs(p, x, u)
-    return (
+    rates = (
         x[1],
         (out.wheel_load - out.Fz) / p.unsprung_mass - normal_gravity(p, u),
         (u[5] - p.wheel_radius * out.Fx_gross) / p.spin_inertia,
     )
+    if not p.transient_slip:
+        return rates
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    shear = shear_rates(p.wheel_radius * x.omega, v_xw, v_yw, x.shear_x, x.shear_y, out.contact_length, p.v_eps)
+    return rates + shear + (resistance_direction_rate(x.resistance_direction, v_xw, out.contact_length),)
 
 
 # --- implicit integration over a communication step -------------------------
@@ -357,7 +406,9 @@ def advance(
     """
     if h <= 0.0:
         return StepResult(x, substep, patch)
-    z_u, vz_u, omega = x
+    if p.transient_slip:
+        return _advance_transient(p, x, u, h, substep, patch)
+    z_u, vz_u, omega = x[:3]
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     r = p.wheel_radius
     rtol = p.spin_tolerance
@@ -400,6 +451,91 @@ def advance(
                 # a step cut short to land on h says little about the next one
                 hint = max(dt * factor, planned) if dt < planned else dt * factor
                 return StepResult(WheelState(z_u, vz_u, omega), min(hint, dt_cap), patch)
+        dt = min(max(dt * factor, dt_min), dt_cap)
+
+
+# Verwer et al.'s ROS2: a two-stage L-stable Rosenbrock method with an embedded first-order solution.
+_ROS2_GAMMA = 1.0 + math.sqrt(0.5)
+
+
+def _solve3(m: list[list[float]], b: list[float]) -> list[float]:
+    """m x = b for a 3 x 3 system, Gaussian elimination with partial pivoting."""
+    a = [row[:] + [v] for row, v in zip(m, b)]
+    for col in range(3):
+        pivot = max(range(col, 3), key=lambda r: abs(a[r][col]))
+        a[col], a[pivot] = a[pivot], a[col]
+        for r in range(col + 1, 3):
+            f = a[r][col] / a[col][col]
+            for c in range(col, 4):
+                a[r][c] -= f * a[col][c]
+    x = [0.0, 0.0, 0.0]
+    for r in (2, 1, 0):
+        x[r] = (a[r][3] - sum(a[r][c] * x[c] for c in range(r + 1, 3))) / a[r][r]
+    return x
+
+
+def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float, patch: Contact | None) -> StepResult:
+    """:func:`advance` for the transient slip model: spin and shear displacements (SPEC §11)
+    by ROS2 with adaptive substeps (the same tolerances as the steady spin, the
+    displacements to ``spin_tolerance`` of the contact length), the resistance
+    direction and the unsprung mass exactly (inputs held)."""
+    z_u, vz_u, omega, shear_x, shear_y, sigma = x
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    r, inertia, soil, v_eps = p.wheel_radius, p.spin_inertia, p.soil, p.v_eps
+    rtol = p.spin_tolerance
+    torque = u.torque
+
+    def rates(y: list[float], patch_: Contact) -> list[float]:
+        dj = shear_rates(r * y[0], v_xw, v_yw, y[1], y[2], patch_.contact_length, v_eps)
+        damping = shear_damping(patch_, soil, inertia, r, p.shear_damping_ratio)
+        _, fx, _ = traction_from_shear(patch_, y[1], y[2], soil, dj, damping)
+        return [(torque - r * fx) / inertia, dj[0], dj[1]]
+
+    dt_cap = p.max_substep if p.max_substep > 0.0 else h
+    dt = min(substep if substep > 0.0 else h, dt_cap, h)
+    dt_min = 1e-9 * h
+    t = 0.0
+    y = [omega, shear_x, shear_y]
+    while True:
+        remaining = h - t
+        planned = dt
+        last = dt >= remaining * (1.0 - 1e-12)
+        if last:
+            dt = remaining
+        z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
+        load_0 = wheel_load(p, u.terrain_z, z_u)
+        if patch is None or patch.wheel_load != load_0:
+            patch = contact(load_0, r, p.wheel_width, soil)
+        load_1 = wheel_load(p, u.terrain_z, z_1)
+        patch_1 = patch if patch.wheel_load == load_1 else contact(load_1, r, p.wheel_width, soil)
+        length = max(patch.contact_length, patch_1.contact_length, 1e-3)
+        scales = (rtol * v_eps / r, rtol * length, rtol * length)
+        f0 = rates(y, patch)
+        jacobian = [[0.0] * 3 for _ in range(3)]
+        for c in range(3):
+            delta = 1e-7 * max(abs(y[c]), scales[c] / rtol)
+            probe = y[:]
+            probe[c] += delta
+            fc = rates(probe, patch)
+            for row in range(3):
+                jacobian[row][c] = (fc[row] - f0[row]) / delta
+        gdt = _ROS2_GAMMA * dt
+        m = [[(1.0 if i == k else 0.0) - gdt * jacobian[i][k] for k in range(3)] for i in range(3)]
+        k1 = _solve3(m, f0)
+        f1 = rates([a + dt * b for a, b in zip(y, k1)], patch_1)
+        k2 = _solve3(m, [a - 2.0 * b for a, b in zip(f1, k1)])
+        y_1 = [a + dt * (1.5 * b + 0.5 * c) for a, b, c in zip(y, k1, k2)]
+        ratio = max(abs(0.5 * dt * (a + b)) / (sc + rtol * max(abs(ya), abs(yb)))
+                    for a, b, sc, ya, yb in zip(k1, k2, scales, y, y_1))
+        factor = min(4.0, max(0.2, 0.9 / math.sqrt(ratio))) if ratio > 0.0 else 4.0
+        if ratio <= 1.0 or dt <= dt_min:
+            z_u, vz_u, y = z_1, vz_1, y_1
+            sigma = resistance_direction(sigma, v_xw, 0.5 * (patch.contact_length + patch_1.contact_length), dt)
+            patch = patch_1
+            t += dt
+            if last:
+                hint = max(dt * factor, planned) if dt < planned else dt * factor
+                return StepResult(WheelState(z_u, vz_u, *y, sigma), min(hint, dt_cap), patch)
         dt = min(max(dt * factor, dt_min), dt_cap)
 
 

@@ -36,6 +36,7 @@ DRIVES = ("AWD", "FWD", "RWD")
 STEERINGS = ("front", "double", "none")
 TORQUE_UNITS = ("T_min", "N.m")
 RECORD_FORMATS = ("csv", "parquet")
+SLIP_MODELS = ("steady", "transient")
 KMH = 1.0 / 3.6
 
 _CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "x_front", "x_rear",
@@ -264,6 +265,15 @@ def _driver_settings(table: Table, speed: Schedule | None) -> dict[str, float]:
     return out
 
 
+def _wheel_overrides(table: Table) -> dict[str, float | bool]:
+    """A wheel table: the numeric overrides and ``slip_model`` (SPEC §3 steady or §11 transient)."""
+    slip_model = table.string("slip_model", None, choices=SLIP_MODELS)
+    values: dict[str, float | bool] = dict(_overrides(table, _WHEEL_KEYS))
+    if slip_model is not None:
+        values["transient_slip"] = slip_model == "transient"
+    return values
+
+
 def _overrides(table: Table, allowed: set[str]) -> dict[str, float]:
     out = {}
     for key in list(table.data):
@@ -349,13 +359,13 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     per_wheel: dict[int | str, dict[str, float]] = {}
     for ref in [k for k, v in wheel_table.data.items() if isinstance(v, Mapping)]:
         sub = wheel_table.table(ref)
-        values = _overrides(Table({k: v for k, v in sub.data.items() if k != "soil"}, sub.path, file), _WHEEL_KEYS)
+        values = _wheel_overrides(Table({k: v for k, v in sub.data.items() if k != "soil"}, sub.path, file))
         if "soil" in sub.data:
             values.update({f"soil.{k}": v for k, v in _overrides(sub.table("soil"), _SOIL_KEYS).items()})
         key = int(ref) if ref.isdigit() else ref
         probe.wheel_index(key, wheel_table.key(ref))  # a wheel this rover has
         per_wheel[key] = values
-    wheel_all = _overrides(Table({k: v for k, v in wheel_table.data.items() if not isinstance(v, Mapping)}, wheel_table.path, file), _WHEEL_KEYS)
+    wheel_all = _wheel_overrides(Table({k: v for k, v in wheel_table.data.items() if not isinstance(v, Mapping)}, wheel_table.path, file))
 
     run = top.table("run")
     duration = run.number("duration", required=True, positive=True)

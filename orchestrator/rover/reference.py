@@ -25,7 +25,6 @@ from ..cosim.results import RunResult
 from .inputs import DriveInputs
 
 N_CHASSIS = len(chassis.ChassisState._fields)
-N_WHEEL = len(wheel.WheelState._fields)
 
 # Chassis outputs of SPEC §5 beyond the states.
 TERRAIN_MAX_STEP = 0.01  # [s]
@@ -44,7 +43,9 @@ class _Model:
         self.terrain = terrain
         self.plane = GroundPlane(self.positions) if terrain is not None else None
         self.hold = inputs.speed_hold
-        self.n_states = N_CHASSIS + N_WHEEL * rover.n_wheels + (1 if self.hold is not None else 0)
+        sizes = [wheel.state_size(w) for w in rover.wheels]
+        self.offsets = [N_CHASSIS + sum(sizes[:i]) for i in range(len(sizes) + 1)]  # wheel i's states from offsets[i]
+        self.n_states = self.offsets[-1] + (1 if self.hold is not None else 0)
 
     def ground(self, cs: chassis.ChassisState) -> Ground | None:
         if self.terrain is None:
@@ -65,10 +66,10 @@ class _Model:
         _, steers, terrain_z = self.inputs.at(t)
         torques = self.torques(t, y, cs.vx)
         g = self.ground(cs)
-        flat = y[N_CHASSIS: N_CHASSIS + N_WHEEL * self.rover.n_wheels].tolist()
+        flat = y.tolist()
         units = []
         for i, (params, (xi, yi)) in enumerate(zip(self.rover.wheels, self.positions)):
-            ws = wheel.WheelState(*flat[N_WHEEL * i: N_WHEEL * (i + 1)])
+            ws = wheel.WheelState(*flat[self.offsets[i]: self.offsets[i + 1]])
             tz, g_z = (terrain_z[i], None) if g is None else (g.terrain_z[i], g.gravity[2])
             u = wheel.WheelInputs(*chassis.hub_kinematics(cs, xi, yi), steers[i], torques[i], tz, g_z)
             units.append((params, ws, u, wheel.outputs(params, ws, u)))
@@ -91,12 +92,13 @@ class _Model:
         return np.array(dy)
 
 
-def _sparsity(n_wheels: int, speed_hold: bool) -> lil_matrix:
-    n = N_CHASSIS + N_WHEEL * n_wheels + (1 if speed_hold else 0)
+def _sparsity(model: _Model) -> lil_matrix:
+    n = model.n_states
+    speed_hold = model.hold is not None
     pattern = lil_matrix((n, n), dtype=int)
     pattern[:N_CHASSIS, :] = 1
-    for i in range(n_wheels):
-        rows = slice(N_CHASSIS + N_WHEEL * i, N_CHASSIS + N_WHEEL * (i + 1))
+    for i in range(model.rover.n_wheels):
+        rows = slice(model.offsets[i], model.offsets[i + 1])
         pattern[rows, :N_CHASSIS] = 1
         pattern[rows, rows] = 1
         if speed_hold:
@@ -134,12 +136,11 @@ def simulate_reference(
     if inputs.n_wheels != rover.n_wheels:
         raise ValueError(f"inputs for {inputs.n_wheels} wheels given to a {rover.n_wheels}-wheel rover")
     model = _Model(rover, inputs, terrain)
-    n = rover.n_wheels
     y0 = np.zeros(model.n_states)
     y0[chassis.ChassisState._fields.index("vx")] = initial_speed
     for i, params in enumerate(rover.wheels):
         omega = initial_omega[i] if initial_omega is not None else initial_speed / params.wheel_radius
-        y0[N_CHASSIS + N_WHEEL * i + 2] = omega
+        y0[model.offsets[i]: model.offsets[i + 1]] = wheel.initial_state(params, omega)[: wheel.state_size(params)]
     if inputs.speed_hold is not None:
         y0[-1] = inputs.speed_hold.torque0
 
@@ -152,7 +153,7 @@ def simulate_reference(
         max_step = math.inf if terrain is None else TERRAIN_MAX_STEP
     options = dict(method=method, rtol=rtol, atol=atol, max_step=max_step)
     if method in ("Radau", "BDF"):
-        options["jac_sparsity"] = _sparsity(n, inputs.speed_hold is not None)
+        options["jac_sparsity"] = _sparsity(model)
     y = y0
     for t_a, t_b in zip(edges, edges[1:]):
         # Inputs of the segment [t_a, t_b): a schedule switching at t_b must
