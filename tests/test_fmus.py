@@ -26,12 +26,12 @@ def model_description(path):
         return ET.fromstring(z.read("modelDescription.xml"))
 
 
-@pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule"])
+@pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule", "Terrain"])
 def test_fmpy_validation_is_clean(fmu_dir, name):
     assert validate_fmu(str(fmu_dir / f"{name}.fmu")) == []
 
 
-@pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule"])
+@pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule", "Terrain"])
 def test_model_description_quality(fmu_dir, name):
     root = model_description(fmu_dir / f"{name}.fmu")
     units = {u.get("name") for u in root.find("UnitDefinitions")}
@@ -45,7 +45,7 @@ def test_model_description_quality(fmu_dir, name):
             assert "start" not in typed.attrib and sv.get("initial") == "calculated"
         else:
             assert "start" in typed.attrib
-    dimensionless = {"slip", "soil.n", "soil.K_c", "soil.K_gamma", "spin_tolerance", "n_wheels", "schedule"}
+    dimensionless = {"slip", "soil.n", "soil.K_c", "soil.K_gamma", "spin_tolerance", "shear_damping_ratio", "n_wheels", "schedule"}
     assert all(sv[0].get("unit") for sv in variables if sv[0].tag == "Real" and sv.get("name") not in dimensionless)
     assert root.find("DefaultExperiment") is not None
     outputs = root.find("ModelStructure/Outputs")

@@ -57,8 +57,8 @@ def _run(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     if _is_ssp(args.scenario):
-        if args.wheels is not None or args.reference or args.animate:
-            raise ValueError(f"{args.scenario}: --wheels, --reference and --animate apply to scenario files, not to an SSP archive")
+        if args.wheels is not None or args.reference or args.animate or args.slip_model:
+            raise ValueError(f"{args.scenario}: --wheels, --reference, --animate and --slip-model apply to scenario files, not to an SSP archive")
         out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
         outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
         _report_run(args, out)
@@ -66,7 +66,7 @@ def _run(args: argparse.Namespace) -> int:
         return 0 if outcome.status == "ok" else 130 if outcome.reason == "interrupted" else 1
     if args.stop is not None:
         raise ValueError(f"{args.scenario}: --stop applies to SSP archives; a scenario's duration is its [run] duration")
-    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
     try:
         outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force, animate=args.animate)
@@ -108,7 +108,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
     from .export import export_ssp
     from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step)
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model)
     try:
         path = export_ssp(scenario, Path(args.out))
     except (ConfigurationError, FmuError) as exc:
@@ -229,6 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.add_argument("--no-report", action="store_true", help="no report.html")
+    run.add_argument("--slip-model", choices=("steady", "transient"),
+                     help="every wheel's slip model, over the file's: steady (SPEC §3, default) or transient (SPEC §11)")
     run.add_argument("--animate", action="store_true",
                      help="also write figures/animation.mp4 of the rover on the terrain (ffmpeg; else animation.gif through Pillow)")
     run.set_defaults(handler=_run)

@@ -307,13 +307,22 @@ def _port_map(table: Table) -> dict[str, Any]:
     return out
 
 
-def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:
-    """Read and check a scenario file; ``n_wheels`` / ``step_size`` override the file's.
+def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: float | None = None,
+                  slip_model: str | None = None) -> Scenario:
+    """Read and check a scenario file; ``n_wheels`` / ``step_size`` / ``slip_model`` (every
+    wheel's) override the file's.
 
     A different wheel count re-derives every N-dependent default (SPEC §2).
     """
     file = Path(path)
-    return scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size)
+    scenario = scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size)
+    if slip_model is None:
+        return scenario
+    if slip_model not in SLIP_MODELS:
+        raise ScenarioError(file, "wheel.slip_model", f"expected one of {', '.join(SLIP_MODELS)}, got {slip_model!r}")
+    transient = slip_model == "transient"
+    per_wheel = {ref: {**values, "transient_slip": transient} for ref, values in scenario.per_wheel.items()}
+    return replace(scenario, wheel_overrides={**scenario.wheel_overrides, "transient_slip": transient}, per_wheel=per_wheel)
 
 
 def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:

@@ -212,7 +212,8 @@ def simulate_wheel_reference(
         return list(wheel.derivative(params, wheel.WheelState(*y.tolist()), inputs))
 
     t_eval = np.asarray(times, dtype=float)
-    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), list(initial_state), method="Radau", t_eval=t_eval, rtol=rtol, atol=atol)
+    size = wheel.state_size(params)
+    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), list(initial_state)[:size], method="Radau", t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"wheel reference failed: {sol.message}")
     rows = [wheel.outputs(params, wheel.WheelState(*y), inputs) for y in sol.y.T.tolist()]
