@@ -408,32 +408,27 @@ def advance(
         return StepResult(x, substep, patch)
     if p.transient_slip:
         return _advance_transient(p, x, u, h, substep, patch)
-    z_u, vz_u, omega = x[:3]
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     r = p.wheel_radius
     rtol = p.spin_tolerance
     atol = rtol * p.v_eps / r
-    dt_cap = p.max_substep if p.max_substep > 0.0 else h
-    dt = min(substep if substep > 0.0 else h, dt_cap, h)
-    dt_min = 1e-9 * h
-    t = 0.0
-    while True:
-        remaining = h - t
-        planned = dt
-        last = dt >= remaining * (1.0 - 1e-12)
-        if last:
-            dt = remaining
+    state = list(x[:3])  # z_u, vz_u, omega
+    cache = [patch]  # a steady roll keeps the load, and with it the contact patch, unchanged
+
+    def attempt(dt: float):
+        z_u, vz_u, omega = state
         gdt = _GAMMA * dt
         z_g, _ = _vertical_step(p, z_u, vz_u, u, gdt)
         z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
         load_g = wheel_load(p, u.terrain_z, z_g)
         load_1 = wheel_load(p, u.terrain_z, z_1)
-        # a steady roll keeps the load, and with it the contact patch, unchanged
+        patch = cache[0]
         if patch is None or patch.wheel_load != load_g:
             patch = contact(load_g, r, p.wheel_width, p.soil)
         patch_g = patch
         if patch.wheel_load != load_1:
             patch = contact(load_1, r, p.wheel_width, p.soil)
+        cache[0] = patch
         stage1, _ = _spin_step(p, omega, patch_g, v_xw, v_yw, u.torque, gdt)
         k1 = (stage1 - omega) / gdt
         base = omega + (1.0 - _GAMMA) * dt * k1
@@ -443,14 +438,39 @@ def advance(
         # which the filter of Hairer & Wanner (IV.8) divides out
         error = abs(omega_1 - omega - dt * k1) / stiffness
         ratio = error / (atol + rtol * max(abs(omega), abs(omega_1)))
+        return ratio, lambda: state.__setitem__(slice(None), (z_1, vz_1, omega_1))
+
+    hint = _substeps(h, substep, p.max_substep, attempt)
+    return StepResult(WheelState(*state), hint, cache[0])
+
+
+def _substeps(h: float, substep: float, max_substep: float, attempt) -> float:
+    """Cover a communication step ``h`` with adaptive internal steps; returns the one to try first next time.
+
+    ``attempt(dt)`` tries a step of ``dt`` from the state reached so far and
+    returns its error ratio (at most 1: accepted) and a function that makes it
+    the new state. ``substep`` is the step to try first (0: ``h``),
+    ``max_substep`` a cap (0: none).
+    """
+    dt_cap = max_substep if max_substep > 0.0 else h
+    dt = min(substep if substep > 0.0 else h, dt_cap, h)
+    dt_min = 1e-9 * h
+    t = 0.0
+    while True:
+        remaining = h - t
+        planned = dt
+        last = dt >= remaining * (1.0 - 1e-12)
+        if last:
+            dt = remaining
+        ratio, commit = attempt(dt)
         factor = min(4.0, max(0.2, 0.9 / math.sqrt(ratio))) if ratio > 0.0 else 4.0
         if ratio <= 1.0 or dt <= dt_min:
-            z_u, vz_u, omega = z_1, vz_1, omega_1
+            commit()
             t += dt
             if last:
                 # a step cut short to land on h says little about the next one
                 hint = max(dt * factor, planned) if dt < planned else dt * factor
-                return StepResult(WheelState(z_u, vz_u, omega), min(hint, dt_cap), patch)
+                return min(hint, dt_cap)
         dt = min(max(dt * factor, dt_min), dt_cap)
 
 
@@ -491,21 +511,17 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
         _, fx, _ = traction_from_shear(patch_, y[1], y[2], soil, dj, damping)
         return [(torque - r * fx) / inertia, dj[0], dj[1]]
 
-    dt_cap = p.max_substep if p.max_substep > 0.0 else h
-    dt = min(substep if substep > 0.0 else h, dt_cap, h)
-    dt_min = 1e-9 * h
-    t = 0.0
-    y = [omega, shear_x, shear_y]
-    while True:
-        remaining = h - t
-        planned = dt
-        last = dt >= remaining * (1.0 - 1e-12)
-        if last:
-            dt = remaining
+    state = [z_u, vz_u, omega, shear_x, shear_y, sigma]
+    cache = [patch]
+
+    def attempt(dt: float):
+        z_u, vz_u = state[0], state[1]
+        y = state[2:5]
         z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
         load_0 = wheel_load(p, u.terrain_z, z_u)
+        patch = cache[0]
         if patch is None or patch.wheel_load != load_0:
-            patch = contact(load_0, r, p.wheel_width, soil)
+            patch = cache[0] = contact(load_0, r, p.wheel_width, soil)
         load_1 = wheel_load(p, u.terrain_z, z_1)
         patch_1 = patch if patch.wheel_load == load_1 else contact(load_1, r, p.wheel_width, soil)
         length = max(patch.contact_length, patch_1.contact_length, 1e-3)
@@ -527,16 +543,16 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
         y_1 = [a + dt * (1.5 * b + 0.5 * c) for a, b, c in zip(y, k1, k2)]
         ratio = max(abs(0.5 * dt * (a + b)) / (sc + rtol * max(abs(ya), abs(yb)))
                     for a, b, sc, ya, yb in zip(k1, k2, scales, y, y_1))
-        factor = min(4.0, max(0.2, 0.9 / math.sqrt(ratio))) if ratio > 0.0 else 4.0
-        if ratio <= 1.0 or dt <= dt_min:
-            z_u, vz_u, y = z_1, vz_1, y_1
-            sigma = resistance_direction(sigma, v_xw, 0.5 * (patch.contact_length + patch_1.contact_length), dt)
-            patch = patch_1
-            t += dt
-            if last:
-                hint = max(dt * factor, planned) if dt < planned else dt * factor
-                return StepResult(WheelState(z_u, vz_u, *y, sigma), min(hint, dt_cap), patch)
-        dt = min(max(dt * factor, dt_min), dt_cap)
+
+        def commit() -> None:
+            sigma_1 = resistance_direction(state[5], v_xw, 0.5 * (patch.contact_length + patch_1.contact_length), dt)
+            state[:] = [z_1, vz_1, *y_1, sigma_1]
+            cache[0] = patch_1
+
+        return ratio, commit
+
+    hint = _substeps(h, substep, p.max_substep, attempt)
+    return StepResult(WheelState(*state), hint, cache[0])
 
 
 class StaticPoint(NamedTuple):

@@ -170,6 +170,8 @@ def plot_comparison(runs: Sequence[tuple[str, RunResult, int]], out_dir: str | P
         axes[0, 0].set_title(name)
         written.append(_save(fig, out / f"{name}.png"))
     for name, s in WHEEL_FIGURES.items():
+        if not any(_has(r, f"wheel{i}.{s.variable}") for _, r, n in runs for i in range(1, n + 1)):
+            continue
         fig, axes = plt.subplots(1, len(runs), figsize=(6 * len(runs), 4.5), sharey=True, squeeze=False)
         for ax, (label, r, n) in zip(axes[0], runs):
             for i in range(1, n + 1):
