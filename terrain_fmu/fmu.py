@@ -11,6 +11,7 @@ from typing import Any
 
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
+from fmu_common.soil_ports import SOIL_FIELDS
 
 from .ground import Ground, GroundPlane, ground
 from .ports import MAX_WHEELS, OUTPUT_NAMES, PORTS, POSE
@@ -67,9 +68,12 @@ class Terrain(PortSlave):
                 raise ValueError(f"rim_samples must be odd and >= 3, got {samples}")
             X, Y, yaw = (self._values[p] for p in POSE)
             g = ground(self._terrain, self._plane, X, Y, yaw, self._values["wheel_radius"], self._values["gravity"], samples)
-            # in the order of WHEEL_OUTPUTS
+            # in the order of the ports: per wheel WHEEL_OUTPUTS, per wheel the soil, the grades
             per_wheel = [(g.terrain_z[i], g.gravity[2], g.rim_height[i]) for i in range(n)] + [(0.0, 0.0, 0.0)] * (MAX_WHEELS - n)
-            self._cache = [v for row in per_wheel for v in row] + [g.grade_pitch, g.grade_roll, g.ground_z]
+            outside = {name: self._values[f"soil.{name}"] for name in SOIL_FIELDS}
+            soils = [self._terrain.soil_at(px, py, outside) for px, py in g.points] + [outside] * (MAX_WHEELS - n)
+            self._cache = ([v for row in per_wheel for v in row] + [soil[name] for soil in soils for name in SOIL_FIELDS]
+                           + [g.grade_pitch, g.grade_roll, g.ground_z])
             self._ground = g
         return self._cache
 

@@ -34,6 +34,7 @@ class Ground(NamedTuple):
     grade_pitch: float  # [rad], nose-down positive, as pitch
     grade_roll: float  # [rad], left side up positive, as roll
     gravity: tuple[float, float, float]  # (g_x, g_y, g_z) in the ground-aligned frame [m/s^2]
+    points: tuple[tuple[float, float], ...]  # per wheel: (X_i, Y_i), where it stands on the map [m]
 
 
 def rim_height(terrain: Terrain, X: float, Y: float, ex: float, ey: float, radius: float, samples: int = RIM_SAMPLES) -> float:
@@ -92,15 +93,14 @@ def ground(terrain: Terrain, plane: GroundPlane, X: float, Y: float, yaw: float,
            samples: int = RIM_SAMPLES) -> Ground:
     """The ground the rover at (X, Y, yaw) stands on."""
     n = len(plane.positions)
+    c, s = math.cos(yaw), math.sin(yaw)
+    points = tuple((X + c * x - s * y, Y + s * x + c * y) for x, y in plane.positions)
     if terrain.is_flat:
         zeros = (0.0,) * n
-        return Ground(zeros, zeros, 0.0, 0.0, 0.0, (0.0, 0.0, gravity))
-    c, s = math.cos(yaw), math.sin(yaw)
-    rims = tuple(
-        rim_height(terrain, X + c * x - s * y, Y + s * x + c * y, c, s, wheel_radius, samples) for x, y in plane.positions
-    )
+        return Ground(zeros, zeros, 0.0, 0.0, 0.0, (0.0, 0.0, gravity), points)
+    rims = tuple(rim_height(terrain, px, py, c, s, wheel_radius, samples) for px, py in points)
     ground_z, rise_ahead, rise_left = plane.fit(rims)
     local = tuple(h - (ground_z + rise_ahead * x + rise_left * y) for h, (x, y) in zip(rims, plane.positions))
     grade_pitch = -math.atan(rise_ahead)
     grade_roll = math.atan(rise_left)
-    return Ground(local, rims, ground_z, grade_pitch, grade_roll, gravity_components(gravity, grade_pitch, grade_roll))
+    return Ground(local, rims, ground_z, grade_pitch, grade_roll, gravity_components(gravity, grade_pitch, grade_roll), points)

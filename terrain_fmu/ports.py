@@ -8,6 +8,7 @@ surface itself is the JSON parameter ``terrain`` (:meth:`Terrain.as_dict`).
 from __future__ import annotations
 
 from fmu_common.ports import Port
+from fmu_common.soil_ports import SOIL_FIELDS
 
 MAX_WHEELS = 12
 POSE = ("X", "Y", "yaw")
@@ -29,6 +30,11 @@ PORTS: list[Port] = [
         for i in range(1, MAX_WHEELS + 1)
         for name, (unit, desc) in WHEEL_OUTPUTS.items()
     ),
+    *(
+        Port(f"wheel{i}.ground.{name}", "output", unit, f"Wheel {i} soil map: {desc} under the wheel", depends_on=POSE)
+        for i in range(1, MAX_WHEELS + 1)
+        for name, (unit, desc, _) in SOIL_FIELDS.items()
+    ),
     Port("grade_pitch", "output", "rad", "Ground-plane grade about the pitch axis, nose-down positive", depends_on=POSE),
     Port("grade_roll", "output", "rad", "Ground-plane grade about the roll axis, left side up positive", depends_on=POSE),
     Port("ground_z", "output", "m", "Ground-plane height under the CoG on the map", depends_on=POSE),
@@ -42,8 +48,11 @@ PORTS: list[Port] = [
     Port("wheel_radius", "parameter", "m", "Wheel radius r of the rim envelope", 0.5, variability="fixed"),
     Port("gravity", "parameter", "m/s2", "Gravitational acceleration", 1.62, variability="fixed"),
     Port("rim_samples", "parameter", "1", "Samples across the wheel of the rim envelope (odd, >= 3)", 17, variability="fixed", type="Integer"),
+    *(Port(f"soil.{name}", "parameter", unit, f"Soil map outside its regions: {desc}", start, variability="fixed")
+      for name, (unit, desc, start) in SOIL_FIELDS.items()),
     Port("terrain", "parameter", "1",
-         'The surface as JSON: {"components": [{"kind": "plane" | "ramp" | "step" | "bump" | "crater" | "rock" | "height_map", ...}]}',
+         'The surface as JSON: {"components": [{"kind": "plane" | "ramp" | "step" | "bump" | "crater" | "rock" | "height_map", ...}],'
+         ' "soil_regions": [{"region": [x_min, x_max, y_min, y_max], "soil": {name: value}}]}',
          "", variability="fixed", type="String"),
 ]
 

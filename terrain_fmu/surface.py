@@ -1,4 +1,4 @@
-"""The terrain surface H(X, Y) [m] over the horizontal map (SPEC §7).
+"""The terrain surface H(X, Y) [m] over the horizontal map (SPEC §7), and its soil map.
 
 A terrain is a sum of components: planes of a given grade, features across
 the path along a direction (ramps, steps, bumps), craters and rocks, and
@@ -207,6 +207,25 @@ class HeightMap:
         return low + (high - low) * fv
 
 
+@dataclass(frozen=True)
+class SoilRegion:
+    """Soil parameters (by the wheel unit's ``soil.<name>``, SI) over the rectangle
+    x_min <= X < x_max, y_min <= Y < y_max; the names it leaves out keep the soil outside."""
+
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
+    soil: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (self.x_max > self.x_min and self.y_max > self.y_min):
+            raise ValueError(f"a soil region needs x_max > x_min and y_max > y_min, got {self}")
+
+    def contains(self, X: float, Y: float) -> bool:
+        return self.x_min <= X < self.x_max and self.y_min <= Y < self.y_max
+
+
 _KINDS: dict[str, type] = {"plane": Plane, "ramp": Ramp, "step": Step, "bump": Bump, "crater": Crater, "rock": Rock, "height_map": HeightMap}
 
 
@@ -216,6 +235,7 @@ class Terrain:
     visits only those near the point."""
 
     components: tuple[Any, ...] = ()
+    soil_regions: tuple[SoilRegion, ...] = ()  # later regions win where they overlap
     _global: tuple[Any, ...] = field(init=False, repr=False, compare=False)
     _steps: tuple[Step, ...] = field(init=False, repr=False, compare=False)
     _buckets: dict[tuple[int, int], tuple[Any, ...]] = field(init=False, repr=False, compare=False)
@@ -234,7 +254,15 @@ class Terrain:
 
     @property
     def is_flat(self) -> bool:
+        """No relief (the soil may still vary)."""
         return not self.components
+
+    def soil_at(self, X: float, Y: float, outside: dict[str, float]) -> dict[str, float]:
+        """The soil parameters at (X, Y): ``outside`` overridden by the last region holding the point."""
+        for region in reversed(self.soil_regions):
+            if region.contains(X, Y):
+                return {**outside, **region.soil}
+        return outside
 
     def height(self, X: float, Y: float) -> float:
         """H(X, Y) [m]; nan off the finite map."""
@@ -259,11 +287,15 @@ class Terrain:
     # --- JSON form (the terrain FMU's ``terrain`` parameter) -----------------
 
     def as_dict(self) -> dict[str, Any]:
-        return {"components": [component_as_dict(c) for c in self.components]}
+        data: dict[str, Any] = {"components": [component_as_dict(c) for c in self.components]}
+        if self.soil_regions:
+            data["soil_regions"] = [{"region": [r.x_min, r.x_max, r.y_min, r.y_max], "soil": r.soil} for r in self.soil_regions]
+        return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Terrain:
-        return cls(tuple(component_from_dict(c) for c in data.get("components", ())))
+        regions = tuple(SoilRegion(*r["region"], dict(r["soil"])) for r in data.get("soil_regions", ()))
+        return cls(tuple(component_from_dict(c) for c in data.get("components", ())), regions)
 
 
 def component_as_dict(c: Any) -> dict[str, Any]:

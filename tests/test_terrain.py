@@ -14,7 +14,7 @@ from orchestrator.rover.terrain import HeightMapError, load_height_map
 from orchestrator.rover.vehicle import Rover
 from terrain_fmu.ground import GroundPlane, ground, rim_height
 from terrain_fmu.procedural import LunarField, expected_craters, lunar_field
-from terrain_fmu.surface import Bump, Crater, HeightMap, Plane, Ramp, Rock, Step, Terrain
+from terrain_fmu.surface import Bump, Crater, HeightMap, Plane, Ramp, Rock, SoilRegion, Step, Terrain
 
 SIX = Rover.default(6)
 PLANE6 = GroundPlane(SIX.positions())
@@ -57,6 +57,16 @@ def test_terrain_sums_components_and_round_trips_through_json():
     for x, y in [(0.0, 0.0), (2.0, 0.6), (3.3, 1.2), (5.0, -1.0), (2.9, 2.5)]:
         assert terrain.height(x, y) == pytest.approx(sum(p.height(x, y) for p in parts), abs=1e-15)
         assert again.height(x, y) == terrain.height(x, y)
+
+
+def test_soil_map_regions():
+    terrain = Terrain((), (SoilRegion(0.0, 10.0, 0.0, 5.0, {"cohesion": 50.0}), SoilRegion(5.0, 20.0, -5.0, 5.0, {"cohesion": 10.0, "n": 1.2})))
+    outside = {"cohesion": 170.0, "n": 1.0}
+    assert terrain.soil_at(2.0, 1.0, outside) == {"cohesion": 50.0, "n": 1.0}
+    assert terrain.soil_at(6.0, 1.0, outside) == {"cohesion": 10.0, "n": 1.2}  # the later region wins
+    assert terrain.soil_at(-1.0, 1.0, outside) == outside and terrain.soil_at(10.0, 5.0, outside) == outside
+    assert Terrain.from_dict(json.loads(json.dumps(terrain.as_dict()))) == terrain
+    assert terrain.is_flat
 
 
 def test_rim_meets_a_step_on_its_circle_and_stays_continuous():

@@ -90,6 +90,44 @@ def test_step_obstacle_against_the_reference(fmu_dir, tmp_path):
     assert r["chassis.X"][-1] > 20.0  # over the step and on
 
 
+SOIL_MAP = """name = "soil_map"
+[vehicle]
+wheels = 6
+steering = "none"
+initial_speed_kmh = 5.0
+[run]
+duration = 20.0
+output_interval = 0.01
+[inputs.speed]
+times = [0.0]
+values_kmh = [5.0]
+[[terrain.soil]]
+region = [5.0, 100.0, 0.0, 10.0]   # loose regolith left of the path from X = 5 m
+cohesion = 50.0
+friction_angle_deg = 30.0
+k_phi = 400000.0
+"""
+
+
+def test_soil_map_gives_each_wheel_the_soil_under_it(fmu_dir, tmp_path):
+    f = tmp_path / "soil_map.toml"
+    f.write_text(SOIL_MAP)
+    scenario = load_scenario(f)
+    runs = {}
+    for label, reference in (("cosim", False), ("reference", True)):
+        outcome = run_scenario(scenario, tmp_path / label, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False,
+                               log=lambda *a: None)
+        assert outcome.status == "ok", outcome.reason
+        runs[label] = RunResult.from_file(tmp_path / label / "results.csv")
+    co, ref = runs["cosim"], runs["reference"]
+    assert co["wheel1.sinkage"][0] == pytest.approx(co["wheel2.sinkage"][0])  # both on the default soil at the start
+    assert co["wheel1.sinkage"][-1] > 1.5 * co["wheel2.sinkage"][-1]  # the left wheels on the loose soil sink deeper
+    assert co["chassis.yaw"][-1] > 0.01  # and drag the rover toward it
+    for signal in ("chassis.X", "chassis.Y", "chassis.yaw"):
+        span = np.ptp(ref[signal])
+        assert np.max(np.abs(np.interp(ref.time, co.time, co[signal]) - ref[signal])) < 5e-3 * span, signal
+
+
 @pytest.mark.slow
 def test_ramp_profile_against_the_reference(fmu_dir, tmp_path):
     _against_reference("ramp_profile", fmu_dir, tmp_path)
@@ -157,6 +195,9 @@ BAD_TERRAIN = [
     ("crater without diameter", "[[terrain.crater]]\nx = 1.0\ny = 2.0\n", "terrain.crater[0].diameter", "missing"),
     ("bad procedural area", "[[terrain.procedural]]\nseed = 1\narea = [0.0, 10.0, 5.0]\n", "terrain.procedural[0].area", "4 numbers"),
     ("speed setting without a speed", "[driver]\ntorque_limit = 300.0\n", "driver.torque_limit", "[inputs.speed]"),
+    ("soil value out of range", "[[terrain.soil]]\nregion = [0.0, 1.0, 0.0, 1.0]\ncohesion = -5.0\n", "terrain.soil[0].cohesion", ">= 0"),
+    ("soil region without soil", "[[terrain.soil]]\nregion = [0.0, 1.0, 0.0, 1.0]\n", "terrain.soil[0].region", "soil key"),
+    ("empty soil region", "[[terrain.soil]]\nregion = [1.0, 1.0, 0.0, 1.0]\ncohesion = 5.0\n", "terrain.soil[0].region", "x_max > x_min"),
 ]
 
 

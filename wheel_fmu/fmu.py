@@ -8,12 +8,13 @@ suspension force from the hub position).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .ports import PORTS, params_from_values
+from .ports import PORTS, ground_soil, params_from_values
 from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelInputs, WheelState, WheelUnitParams, advance, initial_state, normal_gravity, outputs
 
 _GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
@@ -47,6 +48,17 @@ class WheelSuspension(PortSlave):
 
     def setter(self, port: Port):
         name = port.name
+        if name.startswith("ground."):
+
+            def set_ground(value: float) -> None:
+                if self._values[name] != value:
+                    self._values[name] = value
+                    if self._values["soil_from_ground"]:  # another soil under the wheel: another contact
+                        self._params = None
+                        self._patch = None
+                self._out = None
+
+            return set_ground
         if port.causality == "input":
             index = INPUT_NAMES.index(name)
 
@@ -70,7 +82,10 @@ class WheelSuspension(PortSlave):
     @property
     def params(self) -> WheelUnitParams:
         if self._params is None:
-            self._params = params_from_values(self._values)
+            params = params_from_values(self._values)
+            if self._values["soil_from_ground"]:
+                params = replace(params, soil=ground_soil(self._values))
+            self._params = params
         return self._params
 
     def _current_state(self) -> WheelState:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import fields
 
 from fmu_common.ports import Port
+from fmu_common.soil_ports import SOIL_FIELDS
 
 from .soil import Soil
 from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelUnitParams, wheel_unit_defaults
@@ -30,6 +31,11 @@ _INPUTS = [
     Port("terrain_z", "input", "m", "Terrain height under the wheel, from the static contact", 0.0),
     Port("ground_gravity", "input", "m/s2",
          "Gravity normal to the ground g_z (SPEC §7); until a master sets it, the parameter gravity (level ground)", 1.62),
+]
+# the soil under the wheel from a terrain unit's soil map, used instead of soil.<name> when soil_from_ground = 1
+GROUND_SOIL_INPUTS = [
+    Port(f"ground.{name}", "input", unit, f"{desc}, of the ground under the wheel (soil map; used when soil_from_ground = 1)", start)
+    for name, (unit, desc, start) in SOIL_FIELDS.items()
 ]
 
 _OUTPUTS = [
@@ -68,31 +74,24 @@ _UNIT_PARAMETERS = {
     "spin_tolerance": ("1", "Relative local error allowed on the wheel spin per internal step"),
     "shear_damping_ratio": ("1", "Transient slip only: damping of the shear displacement rates, fraction of critical (SPEC §11)"),
 }
-_SOIL_PARAMETERS = {
-    "n": ("1", "Sinkage exponent n"),
-    "k_c": ("N/m2", "Cohesive modulus k_c (unit N/m^(n+1); N/m2 for n = 1)"),
-    "k_phi": ("N/m3", "Frictional modulus k_phi (unit N/m^(n+2); N/m3 for n = 1)"),
-    "cohesion": ("Pa", "Soil cohesion c"),
-    "friction_angle": ("rad", "Internal friction angle phi"),
-    "unit_weight": ("N/m3", "Soil weight density gamma"),
-    "shear_modulus": ("m", "Shear deformation modulus K"),
-    "K_c": ("1", "Cohesive modulus of soil deformation K_c"),
-    "K_gamma": ("1", "Density modulus of soil deformation K_gamma"),
-}
+_SOIL_PARAMETERS = {name: (unit, desc) for name, (unit, desc, _) in SOIL_FIELDS.items()}
 
 _PARAMETERS = [
     *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name))) for name, (unit, desc) in _UNIT_PARAMETERS.items()),
     *(Port(f"soil.{name}", "parameter", unit, desc, float(getattr(_DEFAULTS.soil, name))) for name, (unit, desc) in _SOIL_PARAMETERS.items()),
     Port("omega0", "parameter", "rad/s", "Initial wheel spin rate", 0.0),
+    Port("soil_from_ground", "parameter", "1", "Soil: 0 the soil.<name> parameters, 1 the ground.<name> inputs (a soil map)",
+         0, variability="fixed", type="Integer"),
     Port("transient_slip", "parameter", "1", "Slip model: 0 steady (SPEC §3), 1 transient, shear displacements as states (SPEC §11)",
          0, variability="fixed", type="Integer"),
 ]
 
-PORTS: list[Port] = [*_INPUTS, *_OUTPUTS, *_PARAMETERS]
+PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *_PARAMETERS]
 
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
 assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip"}
 assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
+assert all(getattr(Soil(), name) == start for name, (_, _, start) in SOIL_FIELDS.items())
 
 
 def parameter_values(p: WheelUnitParams) -> dict[str, float]:
@@ -107,3 +106,8 @@ def parameter_values(p: WheelUnitParams) -> dict[str, float]:
 def params_from_values(values: dict[str, float]) -> WheelUnitParams:
     soil = Soil(**{name: values[f"soil.{name}"] for name in _SOIL_PARAMETERS})
     return WheelUnitParams(soil=soil, transient_slip=bool(values["transient_slip"]), **{name: values[name] for name in _UNIT_PARAMETERS})
+
+
+def ground_soil(values: dict[str, float]) -> Soil:
+    """The soil of the ``ground.<name>`` inputs."""
+    return Soil(**{name: values[f"ground.{name}"] for name in _SOIL_PARAMETERS})

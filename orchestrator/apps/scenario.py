@@ -265,6 +265,14 @@ def _driver_settings(table: Table, speed: Schedule | None) -> dict[str, float]:
     return out
 
 
+def _soil_values(table: Table) -> dict[str, float]:
+    """Soil keys of a table, checked, as the wheel unit's names in SI (friction_angle_deg in rad)."""
+    values = _overrides(table, _SOIL_KEYS)
+    if "friction_angle_deg" in values:
+        values["friction_angle"] = math.radians(values.pop("friction_angle_deg"))
+    return values
+
+
 def _wheel_overrides(table: Table) -> dict[str, float | bool]:
     """A wheel table: the numeric overrides and ``slip_model`` (SPEC §3 steady or §11 transient)."""
     slip_model = table.string("slip_model", None, choices=SLIP_MODELS)
@@ -399,7 +407,9 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     speed = _speed_schedule(inputs.table("speed")) if inputs.has("speed") else None
     inputs.done()
     driver = _driver_settings(top.table("driver"), speed)
-    terrain, terrain_summary = read_terrain(top.table("terrain"))
+    terrain, terrain_summary = read_terrain(top.table("terrain"), _soil_values)
+    if terrain is not None and terrain.soil_regions and any(k.startswith("soil.") for v in per_wheel.values() for k in v):
+        raise ScenarioError(file, "wheel", "with a soil map ([[terrain.soil]]) the map gives every wheel its soil; drop the per-wheel soil")
 
     units: dict[str, dict[str, Any]] = {}
     units_table = top.table("units")

@@ -3,18 +3,19 @@
 Arrays of tables, one per component kind (``[[terrain.plane]]``,
 ``[[terrain.ramp]]``, ``[[terrain.step]]``, ``[[terrain.bump]]``,
 ``[[terrain.crater]]``, ``[[terrain.rock]]``, ``[[terrain.height_map]]``,
-``[[terrain.procedural]]``); angles in degrees, lengths in m. The README
-documents every key.
+``[[terrain.procedural]]``), and the soil map ``[[terrain.soil]]``; angles in
+degrees, lengths in m. The README documents every key.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from terrain_fmu.procedural import LunarField, lunar_field
-from terrain_fmu.surface import Bump, Crater, Plane, Ramp, Rock, Step, Terrain
+from terrain_fmu.surface import Bump, Crater, Plane, Ramp, Rock, SoilRegion, Step, Terrain
 
 from ..rover.terrain import HeightMapError, load_height_map
 from .tables import ScenarioError, Table
@@ -98,11 +99,27 @@ def _component(kind: str, t: Table, base: Path) -> list[Any]:
     return _procedural(t)
 
 
-def read_terrain(section: Table) -> tuple[Terrain | None, dict[str, Any]]:
-    """The terrain of a ``[terrain]`` table (None if it is empty) and a JSON-able summary of it."""
+def read_terrain(section: Table, soil_values: Callable[[Table], dict[str, float]]) -> tuple[Terrain | None, dict[str, Any]]:
+    """The terrain of a ``[terrain]`` table (None if it is empty) and a JSON-able summary of it.
+
+    ``[[terrain.soil]]`` entries (a ``region = [x_min, x_max, y_min, y_max]``
+    and soil keys) make its soil map; ``soil_values`` checks their soil keys.
+    """
     base = section.file.parent
     components: list[Any] = []
     summary: dict[str, Any] = {}
+    regions = []
+    for entry in section.tables("soil"):
+        bounds = entry.pair("region", size=4)
+        values = soil_values(Table({k: v for k, v in entry.data.items() if k != "region"}, entry.path, entry.file))
+        if not values:
+            raise entry.error("region", "a soil region needs at least one soil key (cohesion, friction_angle_deg, k_phi, ...)")
+        try:
+            regions.append(SoilRegion(*bounds, values))
+        except ValueError as exc:
+            raise entry.error("region", str(exc)) from None
+    if regions:
+        summary["soil"] = [{"region": [r.x_min, r.x_max, r.y_min, r.y_max], **r.soil} for r in regions]
     for kind in KINDS:
         entries = section.tables(kind)
         for entry in entries:
@@ -115,6 +132,6 @@ def read_terrain(section: Table) -> tuple[Terrain | None, dict[str, Any]]:
         if entries and kind != "procedural":
             summary[kind] = [e.data for e in entries]
     section.done()
-    if not components:
+    if not components and not regions:
         return None, {}
-    return Terrain(tuple(components)), summary
+    return Terrain(tuple(components), tuple(regions)), summary

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import asdict, replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -20,6 +21,7 @@ from driver_fmu.speed_hold import advance_integral, hold_torque, limited
 from terrain_fmu.ground import Ground, GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu import unit as wheel
+from wheel_fmu.soil import Soil
 
 from ..cosim.results import RunResult
 from .inputs import DriveInputs
@@ -46,6 +48,14 @@ class _Model:
         sizes = [wheel.state_size(w) for w in rover.wheels]
         self.offsets = [N_CHASSIS + sum(sizes[:i]) for i in range(len(sizes) + 1)]  # wheel i's states from offsets[i]
         self.n_states = self.offsets[-1] + (1 if self.hold is not None else 0)
+        self.outside = asdict(rover.wheels[0].soil)  # the soil map's soil outside its regions
+        self._soils: dict[tuple, wheel.WheelUnitParams] = {}
+
+    def _on_soil(self, params: wheel.WheelUnitParams, soil: dict[str, float]) -> wheel.WheelUnitParams:
+        key = (id(params), *sorted(soil.items()))
+        if key not in self._soils:
+            self._soils[key] = replace(params, soil=Soil(**soil))
+        return self._soils[key]
 
     def ground(self, cs: chassis.ChassisState) -> Ground | None:
         if self.terrain is None:
@@ -69,6 +79,8 @@ class _Model:
         flat = y.tolist()
         units = []
         for i, (params, (xi, yi)) in enumerate(zip(self.rover.wheels, self.positions)):
+            if g is not None and self.terrain.soil_regions:
+                params = self._on_soil(params, self.terrain.soil_at(*g.points[i], self.outside))
             ws = wheel.WheelState(*flat[self.offsets[i]: self.offsets[i + 1]])
             tz, g_z = (terrain_z[i], None) if g is None else (g.terrain_z[i], g.gravity[2])
             u = wheel.WheelInputs(*chassis.hub_kinematics(cs, xi, yi), steers[i], torques[i], tz, g_z)

@@ -8,7 +8,7 @@ import json
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from chassis_fmu import ports as chassis_ports
@@ -95,6 +95,11 @@ class SystemSpec:
     def n_wheels(self) -> int:
         return self.rover.n_wheels
 
+    @property
+    def soil_map(self) -> bool:
+        """Whether the terrain's soil varies over the map (its unit then gives the wheels their soil)."""
+        return self.terrain is not None and bool(self.terrain.soil_regions)
+
     def unit_names(self) -> list[str]:
         names = [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1)), DRIVER]
         return names + [TERRAIN] if self.terrain is not None else names
@@ -130,6 +135,8 @@ class SystemSpec:
         index = int(name[5:]) - 1
         params = self.rover.wheels[index]
         values = wheel_ports.parameter_values(params)
+        if self.soil_map:
+            values["soil_from_ground"] = 1
         omega = self.initial_omega[index] if self.initial_omega is not None else v0 / params.wheel_radius
         values["omega0"] = omega
         return values
@@ -142,6 +149,8 @@ def terrain_parameters(rover: Rover, terrain: Terrain | None) -> dict[str, float
     for i, (x, y) in enumerate(rover.positions(), start=1):
         values[f"wheel{i}.x"] = x
         values[f"wheel{i}.y"] = y
+    soil = rover.wheels[0].soil  # outside the soil map's regions
+    values.update({f"soil.{f.name}": float(getattr(soil, f.name)) for f in fields(soil)})
     values["terrain"] = json.dumps((terrain or Terrain()).as_dict(), separators=(",", ":"))
     return values
 

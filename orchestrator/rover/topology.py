@@ -25,6 +25,7 @@ from pathlib import Path
 from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS
 from driver_fmu.ports import SPEED_HOLD_PARAMETERS
 from driver_fmu.schedule import encode_schedules
+from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
 
 from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signal, System, Unit
@@ -145,10 +146,11 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
     return fmus
 
 
-def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False,
+def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False, soil_map: bool = False,
                        speed_hold: bool = False) -> list[tuple[str, str, bool]]:
     """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
-    optional outputs too; ``terrain``: on a terrain unit's ground; ``speed_hold``: the driver holds the speed."""
+    optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``: with its soil map;
+    ``speed_hold``: the driver holds the speed."""
     contract = contract_ports(name)
     if name == CHASSIS:
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
@@ -163,9 +165,11 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
         wanted += [(f"wheel{i}.{p}", "output", True) for i in range(1, n + 1) for p in GROUND_INPUTS]
         wanted += [(g, "output", True) for g in GRADE_INPUTS]
         wanted += [(f"wheel{i}.rim_height", "output", False) for i in range(1, n + 1)]
+        wanted += [(f"wheel{i}.ground.{f}", "output", True) for i in range(1, n + 1) for f in SOIL_FIELDS] if soil_map else []
         return wanted + [("ground_z", "output", False)]
     wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS]
     wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
+    wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
     wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
     if diagnostics:
         wanted += [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
@@ -236,7 +240,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 continue
         found: dict[str, Port] = {}
         ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
-                                          speed_hold=inputs.speed_hold is not None)
+                                          soil_map=spec.soil_map, speed_hold=inputs.speed_hold is not None)
         for port_name, causality, required in ports_wanted:
             mapping = unit_spec.mapping(port_name)
             if not required and mapping.variable not in fmu.variables:
@@ -293,7 +297,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
         if spec.terrain is not None:
             terrain = ports[TERRAIN]
-            for g in GROUND_INPUTS:
+            for g in GROUND_INPUTS + (tuple(f"ground.{f}" for f in SOIL_FIELDS) if spec.soil_map else ()):
                 connections.append(_connect(TERRAIN, terrain[f"{name}.{g}"], name, wheel[g]))
             signals += [_signal(f"{name}.{p}", TERRAIN, terrain[f"{name}.{p}"]) for p in ("terrain_z", "rim_height") if f"{name}.{p}" in terrain]
         signals += [_signal(f"{name}.{p.contract}", name, p) for p in wheel.values() if p.variable.causality == "output"]
