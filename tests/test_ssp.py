@@ -34,6 +34,19 @@ def test_our_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch
     assert (tmp_path / "ssp" / "figures" / "trajectory.png").is_file()
 
 
+def test_a_terrain_and_speed_hold_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch):
+    """The terrain unit, its String surface, the speed hold and the connections' own predictors travel in the archive."""
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    scenario_file = Path(__file__).resolve().parent.parent / "scenarios" / "step_obstacle.toml"
+    scenario = load_scenario(scenario_file)
+    ssp = export_ssp(scenario, tmp_path / "step.ssp", fmu_dir=fmu_dir)
+    with zipfile.ZipFile(ssp) as z:
+        assert "resources/Terrain.fmu" in z.namelist() and b'name="hold"' in z.read("SystemStructure.ssd")
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet"]) == 0
+    assert main(["run", str(ssp), "--out", str(tmp_path / "ssp"), "--quiet"]) == 0
+    assert (tmp_path / "scenario" / "results.csv").read_text() == (tmp_path / "ssp" / "results.csv").read_text()
+
+
 def _ssd(components: str, connections: str, experiment: str = '<ssd:DefaultExperiment startTime="0" stopTime="2.0"/>') -> str:
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"

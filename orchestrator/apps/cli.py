@@ -205,6 +205,8 @@ def _demo(args: argparse.Namespace) -> int:
 def _overrides(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step", type=float, help="communication step [s], overriding the file's")
     parser.add_argument("--wheels", type=int, help="wheel count, overriding the file's; N-dependent defaults are re-derived")
+    parser.add_argument("--slip-model", choices=("steady", "transient"),
+                        help="every wheel's slip model, over the file's: steady (SPEC §3, default) or transient (SPEC §11)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -229,8 +231,6 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.add_argument("--no-report", action="store_true", help="no report.html")
-    run.add_argument("--slip-model", choices=("steady", "transient"),
-                     help="every wheel's slip model, over the file's: steady (SPEC §3, default) or transient (SPEC §11)")
     run.add_argument("--animate", action="store_true",
                      help="also write figures/animation.mp4 of the rover on the terrain (ffmpeg; else animation.gif through Pillow)")
     run.set_defaults(handler=_run)

@@ -7,6 +7,12 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
 - wheel i's ``Fx``, ``Fy``, ``Fz`` feed the chassis' ``wheel<i>.F*``;
 - the driver unit's ``wheel<i>.torque`` and ``wheel<i>.steer`` feed wheel
   i's ``torque`` and ``steer`` (its schedules are its ``schedule`` parameter);
+  with a speed hold, its ``wheel<i>.drive_torque`` feeds ``torque`` instead
+  and the chassis' ``vx`` feeds its ``vx``;
+- on a terrain, the chassis' ``X``, ``Y``, ``yaw`` feed the terrain unit,
+  whose ``wheel<i>.terrain_z`` and ``wheel<i>.ground_gravity`` (and with a
+  soil map ``wheel<i>.ground.<soil name>``) feed wheel i and whose
+  ``grade_pitch``, ``grade_roll`` feed the chassis;
 - every contract parameter a unit offers gets the configuration's value.
 
 Each unit's variables are found through its port map (SPEC §5 names by

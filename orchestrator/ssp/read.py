@@ -201,6 +201,9 @@ def _read(path: Path, root_dir: Path) -> SspArchive:
         units.append(Unit(name, fmu, parameters))
     if not units:
         raise SspError(f"{path}: {where}: the system has no components")
+    rover_annotations = [a for a in system_el.findall(f"{q(SSD, 'Annotations')}/{q(SSC, 'Annotation')}") if a.get("type") == ROVER_ANNOTATION]
+    predictors = {tuple(p.get(a) for a in ("startElement", "startConnector", "endElement", "endConnector")): p.get("name")
+                  for a in rover_annotations for p in a.iter(q(ROVER, "Predictor"))}
     connections = []
     for el in system_el.findall(f"{q(SSD, 'Connections')}/{q(SSD, 'Connection')}"):
         ends = [el.get(a) for a in ("startElement", "startConnector", "endElement", "endConnector")]
@@ -217,16 +220,16 @@ def _read(path: Path, root_dir: Path) -> SspArchive:
         factor = _number(path, where, transformation, "factor", 1.0) if transformation is not None else 1.0
         offset = _number(path, where, transformation, "offset", 0.0) if transformation is not None else 0.0
         raw = transformation is not None or el.get("suppressUnitConversion") == "true"
+        ends = tuple(ends)
         try:
-            connections.append(Connection((ends[0], ends[1]), (ends[2], ends[3]), factor, offset, unit_conversion=not raw))
+            connections.append(Connection((ends[0], ends[1]), (ends[2], ends[3]), factor, offset, unit_conversion=not raw,
+                                          predictor=predictors.get(ends)))
         except ValueError as exc:
             raise SspError(f"{path}: {where}: {_describe(el)}: {exc}") from None
     signals = None
     bounds = []
     interval = None
-    for annotation in system_el.findall(f"{q(SSD, 'Annotations')}/{q(SSC, 'Annotation')}"):
-        if annotation.get("type") != ROVER_ANNOTATION:
-            continue
+    for annotation in rover_annotations:
         block = annotation.find(q(ROVER, "Signals"))
         signals = [Signal(s.get("name"), s.get("element"), s.get("connector"), _number(path, where, s, "factor", 1.0),
                           _number(path, where, s, "offset", 0.0)) for s in block.findall(q(ROVER, "Signal"))] if block is not None else None

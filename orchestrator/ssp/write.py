@@ -6,8 +6,8 @@
 ``suppressUnitConversion`` so that no tool converts twice), a parameter
 binding per component to ``resources/<unit>.ssv``, the unit definitions, and
 the default experiment with the step as an Open Simulation Platform
-annotation. The recorded signals and divergence bounds travel as our own
-annotation. FMUs go under ``resources/``; the archive is byte-reproducible.
+annotation. The recorded signals, divergence bounds and the connections' own
+input predictors travel as our own annotation. FMUs go under ``resources/``; the archive is byte-reproducible.
 """
 
 from __future__ import annotations
@@ -109,6 +109,10 @@ def write_ssp(bound: BoundSystem, out: str | Path, *, name: str, description: st
                       factor=repr(s.a / s.variable.factor), offset=repr(s.b - s.a / s.variable.factor * s.variable.offset))
     for b in bound.system.bounds:
         ET.SubElement(signals, q(ROVER, "Bound"), element=b.unit, connector=b.variable, limit=repr(b.limit))
+    for c in bound.connections:
+        if c.connection.predictor is not None:  # a connection's own input predictor (the engine's; SSP has none)
+            ET.SubElement(signals, q(ROVER, "Predictor"), name=c.connection.predictor, startElement=c.source.name,
+                          startConnector=c.source_variable.name, endElement=c.target.name, endConnector=c.target_variable.name)
 
     units_el = ET.SubElement(root, q(SSD, "Units"))
     for symbol in sorted(used_units):
