@@ -2,9 +2,11 @@
 
 States, measured from static equilibrium: ``z_unsprung`` [m] and
 ``vz_unsprung`` [m/s] of the unsprung mass (up positive) and the wheel spin
-``omega`` [rad/s]. Inputs come from the chassis (hub position and velocity in
-the body frame), the driver (``steer`` [rad], ``torque`` [N m]) and the ground
-(``terrain_z`` [m]). Standard library only.
+``omega`` [rad/s]; with the transient slip model (SPEC §11) also the shear
+displacements ``shear_x``, ``shear_y`` [m] and the resistances' direction.
+Inputs come from the chassis (hub position and velocity in the body frame),
+the driver (``steer`` [rad], ``torque`` [N m]) and the ground (``terrain_z``
+[m], ``ground_gravity`` [m/s^2]). Standard library only.
 """
 
 from __future__ import annotations
