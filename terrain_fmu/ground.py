@@ -13,6 +13,7 @@ edge passes under the wheel.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -40,17 +41,25 @@ class Ground(NamedTuple):
 def rim_height(terrain: Terrain, X: float, Y: float, ex: float, ey: float, radius: float, samples: int = RIM_SAMPLES) -> float:
     """Height at which a wheel of ``radius`` centred above (X, Y), heading (ex, ey), meets the surface."""
     height = terrain.height
-    offsets = [radius * (2.0 * k / (samples - 1) - 1.0) for k in range(samples)]
-    for s in terrain.jumps(X, Y, ex, ey, radius):
-        offsets += (s - _JUMP_SIDE, s + _JUMP_SIDE)
     best = -math.inf
-    r2 = radius * radius
-    for s in offsets:
-        drop = radius - math.sqrt(max(r2 - s * s, 0.0))
+    for s, drop in _rim_samples(radius, samples):
         value = height(X + s * ex, Y + s * ey) - drop
         if value > best:
             best = value
+    r2 = radius * radius
+    for edge in terrain.jumps(X, Y, ex, ey, radius):
+        for s in (edge - _JUMP_SIDE, edge + _JUMP_SIDE):
+            value = height(X + s * ex, Y + s * ey) - (radius - math.sqrt(max(r2 - s * s, 0.0)))
+            if value > best:
+                best = value
     return best
+
+
+@functools.lru_cache(maxsize=16)
+def _rim_samples(radius: float, samples: int) -> tuple[tuple[float, float], ...]:
+    """(s, r - sqrt(r^2 - s^2)): where across the wheel the rim is sampled and how far it rises there."""
+    offsets = [radius * (2.0 * k / (samples - 1) - 1.0) for k in range(samples)]
+    return tuple((s, radius - math.sqrt(max(radius * radius - s * s, 0.0))) for s in offsets)
 
 
 class GroundPlane:

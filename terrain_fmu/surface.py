@@ -29,8 +29,12 @@ RIM_EXTENT = 3.0
 _CELL = 4.0  # [m] bucket size of the spatial index of craters and rocks
 
 
-def _unit(direction: float) -> tuple[float, float]:
-    return math.cos(direction), math.sin(direction)
+def _precompute(component) -> None:
+    """Cache the direction's unit vector and the slope on a frozen component (not fields: no effect on
+    equality or the JSON form)."""
+    object.__setattr__(component, "_ux", math.cos(component.direction))
+    object.__setattr__(component, "_uy", math.sin(component.direction))
+    object.__setattr__(component, "_slope", math.tan(getattr(component, "grade", 0.0)))
 
 
 @dataclass(frozen=True)
@@ -44,10 +48,10 @@ class Plane:
     def __post_init__(self) -> None:
         if not abs(self.grade) < math.pi / 4:
             raise ValueError(f"grade must be within +-45 deg, got {math.degrees(self.grade):.6g} deg")
+        _precompute(self)
 
     def height(self, X: float, Y: float) -> float:
-        ux, uy = _unit(self.direction)
-        return math.tan(self.grade) * ((X - self.origin[0]) * ux + (Y - self.origin[1]) * uy)
+        return self._slope * ((X - self.origin[0]) * self._ux + (Y - self.origin[1]) * self._uy)
 
 
 @dataclass(frozen=True)
@@ -64,11 +68,11 @@ class Ramp:
             raise ValueError(f"grade must be within +-45 deg, got {math.degrees(self.grade):.6g} deg")
         if not self.length > 0.0:
             raise ValueError(f"length must be positive, got {self.length}")
+        _precompute(self)
 
     def height(self, X: float, Y: float) -> float:
-        ux, uy = _unit(self.direction)
-        s = X * ux + Y * uy - self.start
-        return math.tan(self.grade) * min(max(s, 0.0), self.length)
+        s = X * self._ux + Y * self._uy - self.start
+        return self._slope * min(max(s, 0.0), self.length)
 
 
 @dataclass(frozen=True)
@@ -79,13 +83,15 @@ class Step:
     height_: float
     direction: float = 0.0
 
+    def __post_init__(self) -> None:
+        _precompute(self)
+
     def height(self, X: float, Y: float) -> float:
-        ux, uy = _unit(self.direction)
-        return self.height_ if X * ux + Y * uy >= self.position else 0.0
+        return self.height_ if X * self._ux + Y * self._uy >= self.position else 0.0
 
     def crossing(self, X: float, Y: float, ex: float, ey: float) -> float | None:
         """Where the ray (X, Y) + s (ex, ey) meets the edge, as s; None if parallel."""
-        ux, uy = _unit(self.direction)
+        ux, uy = self._ux, self._uy
         rate = ex * ux + ey * uy
         if rate == 0.0:
             return None
@@ -104,10 +110,10 @@ class Bump:
     def __post_init__(self) -> None:
         if not self.length > 0.0:
             raise ValueError(f"length must be positive, got {self.length}")
+        _precompute(self)
 
     def height(self, X: float, Y: float) -> float:
-        ux, uy = _unit(self.direction)
-        s = X * ux + Y * uy - self.start
+        s = X * self._ux + Y * self._uy - self.start
         if s <= 0.0 or s >= self.length:
             return 0.0
         return 0.5 * self.height_ * (1.0 - math.cos(2.0 * math.pi * s / self.length))
