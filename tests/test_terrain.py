@@ -168,3 +168,20 @@ def test_steady_climb_identities():
     assert climb_torque(SIX, -math.radians(10)) < SIX.minimum_torque() < climb_torque(SIX, math.radians(10))
     assert climb_torque(SIX, -math.radians(40)) < 0.0  # steep enough downhill, the motors brake
     assert gradeability(SIX, 0.5) < gradeability(SIX, 1.0) == pytest.approx(math.radians(11.05), abs=math.radians(0.01))
+
+
+def test_animation_of_a_run_over_its_terrain(tmp_path):
+    import shutil
+
+    from PIL import Image
+
+    from orchestrator.cosim.results import RunResult
+    from orchestrator.rover.terrain_figures import animate_run
+
+    t = np.linspace(0.0, 10.0, 201)
+    result = RunResult(t, {"chassis.X": 1.4 * t, "chassis.Y": 0.05 * t**2, "chassis.yaw": 0.01 * t, "chassis.vx": np.full_like(t, 1.4)})
+    written = animate_run(result, Terrain((Crater(8.0, 1.0, 4.0), Step(12.0, 0.1))), SIX.positions(), tmp_path / "movie.mp4", frames=6)
+    assert written.suffix == (".mp4" if shutil.which("ffmpeg") else ".gif")  # without ffmpeg, a GIF through Pillow
+    if written.suffix == ".gif":
+        with Image.open(written) as gif:
+            assert gif.n_frames == 6
