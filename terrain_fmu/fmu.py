@@ -29,6 +29,7 @@ class Terrain(PortSlave):
         self._terrain: Surface | None = None
         self._plane: GroundPlane | None = None
         self._ground: Ground | None = None
+        self._cache: list[float] = []  # the outputs of self._ground, in port order
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
