@@ -16,6 +16,7 @@ from typing import Any
 
 from chassis_fmu.dynamics import wheel_label
 from driver_fmu.speed_hold import DEFAULT_TORQUE_LIMIT, speed_hold_gains
+from driver_fmu.steering import GEOMETRIES, wheel_angles
 from terrain_fmu.ground import GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu.soil import Soil
@@ -33,7 +34,7 @@ __all__ = ["Scenario", "ScenarioError", "load_scenario", "read_toml", "scenario_
 
 KINDS = ("maneuver", "static")
 DRIVES = ("AWD", "FWD", "RWD")
-STEERINGS = ("front", "double", "none")
+STEERINGS = (*GEOMETRIES, "none")
 TORQUE_UNITS = ("T_min", "N.m")
 RECORD_FORMATS = ("csv", "parquet")
 SLIP_MODELS = ("steady", "transient")
@@ -159,13 +160,18 @@ class Scenario:
                 shares[index - 1] = _cut_at(shares[index - 1], ev["time"])
         front, rear = (1, 2), (n - 1, n)
         steers = []
-        for i in range(1, n + 1):
-            if self.steering != "none" and i in front:
-                steers.append(self.steer)
-            elif self.steering == "double" and i in rear:
-                steers.append(self.steer.scaled(-1.0))
-            else:
-                steers.append(zero)
+        if self.steering in ("front", "double", "none"):
+            for i in range(1, n + 1):
+                if self.steering != "none" and i in front:
+                    steers.append(self.steer)
+                elif self.steering == "double" and i in rear:
+                    steers.append(self.steer.scaled(-1.0))
+                else:
+                    steers.append(zero)
+        else:
+            # each breakpoint's command through the geometry (between the points of a linear schedule the angles are interpolated)
+            angles = [wheel_angles(self.steering, v, rover.positions()) for v in self.steer.values]
+            steers = [Schedule(self.steer.times, tuple(a[i] for a in angles), self.steer.interpolation) for i in range(n)]
         return DriveInputs(tuple(torques), tuple(steers), speed_hold=self._speed_hold(rover, tuple(shares)))
 
     def _speed_hold(self, rover: Rover, shares: tuple[Schedule, ...]) -> SpeedHold | None:

@@ -17,7 +17,9 @@ class KeyFigures:
     """Distance travelled [m], final position [m], heading [deg] and speed [m/s], peak yaw
     rate [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], the energy
     the motors delivered, the integral of sum(T omega) [J] (trapezoids between samples),
-    that energy per metre travelled [J/m] and the final sum of the motor torques [N m].
+    that energy per metre travelled [J/m], the final sum of the motor torques [N m] and,
+    once the heading has turned by 30 deg or more, the radius of the least-squares
+    circle through the CoG path [m] (the turning radius of a steady turn).
 
     A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
     """
@@ -31,6 +33,8 @@ class KeyFigures:
         self._distance = 0.0
         self._energy = 0.0
         self._peaks: dict[str, float] = {}
+        self._circle = np.zeros((3, 4))  # normal equations of the least-squares circle through the CoG path
+        self._first_yaw: float | None = None
 
     def start(self, names: Sequence[str]) -> None:
         index = {n: i for i, n in enumerate(names)}
@@ -58,7 +62,15 @@ class KeyFigures:
             self._first = float(t[0])
         ix = self._index
         if "chassis.X" in ix and "chassis.Y" in ix:
-            self._distance += float(np.sum(np.hypot(np.diff(rows[:, ix["chassis.X"]]), np.diff(rows[:, ix["chassis.Y"]]))))
+            x, y = rows[:, ix["chassis.X"]], rows[:, ix["chassis.Y"]]
+            self._distance += float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+            # x^2 + y^2 + a x + b y + c = 0 (Kasa's fit); the joined sample of a previous block is counted once
+            fresh = slice(1 if self._last is not None else 0, None)
+            design = np.column_stack([x[fresh], y[fresh], np.ones_like(x[fresh])])
+            self._circle[:, :3] += design.T @ design
+            self._circle[:, 3] -= design.T @ (x[fresh] ** 2 + y[fresh] ** 2)
+        if "chassis.yaw" in ix and self._first_yaw is None:
+            self._first_yaw = float(rows[0, ix["chassis.yaw"]])
         if "chassis.yaw_rate" in ix:
             r = rows[:, ix["chassis.yaw_rate"]]
             peak = float(r[np.argmax(np.abs(r))])
@@ -77,6 +89,12 @@ class KeyFigures:
         self._rows.clear()
         self._times.clear()
 
+    def _turning_radius(self, final_yaw: float) -> float | None:
+        """The radius [m] of the least-squares circle through the CoG path, once the heading has turned 30 deg."""
+        if self._first_yaw is None or abs(final_yaw - self._first_yaw) < math.radians(30.0):
+            return None
+        return _circle_radius(self._circle)
+
     def figures(self) -> dict[str, float]:
         self._fold()
         if self._last is None:
@@ -88,6 +106,9 @@ class KeyFigures:
             figures.update(distance_travelled=self._distance, final_X=float(last[ix["chassis.X"]]), final_Y=float(last[ix["chassis.Y"]]))
         if "chassis.yaw" in ix:
             figures["final_heading_deg"] = math.degrees(float(last[ix["chassis.yaw"]]))
+            radius = self._turning_radius(float(last[ix["chassis.yaw"]]))
+            if radius is not None:
+                figures["turning_radius"] = radius
         if "yaw_rate" in peaks:
             figures["peak_yaw_rate_deg_s"] = math.degrees(peaks["yaw_rate"])
         if "chassis.vx" in ix:
@@ -125,6 +146,15 @@ def motion(figures: dict[str, float]) -> str | None:
     else:
         state = "sliding back" if vx * torque < 0.0 else "moving"
     return state + (", wheels spinning" if figures.get("final_peak_slip", 0.0) >= SPINNING else "")
+
+
+def _circle_radius(normal: np.ndarray) -> float | None:
+    try:
+        a, b, c = np.linalg.solve(normal[:, :3], normal[:, 3])
+    except np.linalg.LinAlgError:
+        return None
+    squared = a * a / 4.0 + b * b / 4.0 - c
+    return float(math.sqrt(squared)) if squared > 0.0 else None
 
 
 def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:
