@@ -49,7 +49,7 @@ from typing import Any
 from .scenario import ScenarioError, read_toml, scenario_from_data
 
 KEY_FIGURES = ("distance_travelled", "final_heading_deg", "peak_yaw_rate_deg_s", "min_wheel_load", "max_wheel_load", "peak_sinkage",
-               "peak_slip", "motor_energy", "energy_per_metre", "final_vx", "final_drive_torque")
+               "peak_slip", "motor_energy", "energy_per_metre", "final_vx", "final_drive_torque", "turning_radius")
 _TOP_KEYS = {"name", "description", "base", "keep_runs", "grid", "monte_carlo"}
 
 
