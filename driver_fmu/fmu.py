@@ -18,7 +18,7 @@ from fmu_common.slave import PortSlave
 
 from .ports import MAX_WHEELS, PORTS, SPEED_HOLD_PARAMETERS
 from .schedule import DriverProgram, decode_schedules
-from .speed_hold import SpeedHoldGains, advance_integral, hold_torque, limited
+from .speed_hold import SpeedHoldGains, advance_integral, drive_torque, hold_torque
 
 
 class DriverSchedule(PortSlave):
@@ -33,6 +33,8 @@ class DriverSchedule(PortSlave):
         self._time = 0.0
         self._integral: float | None = None  # speed hold; None until the first step
         self._previous: float | None = None  # vx at the communication point before
+        self._gains_cache: SpeedHoldGains | None = None
+        self._hold_cache: tuple[tuple[float, float, float], float] | None = None  # ((t, vx, integral), hold torque)
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -54,6 +56,8 @@ class DriverSchedule(PortSlave):
             self._values[name] = value
             if name == "schedule":
                 self._program = None
+            if name in SPEED_HOLD_PARAMETERS:
+                self._gains_cache = None
 
         return set_value
 
@@ -64,8 +68,18 @@ class DriverSchedule(PortSlave):
         return self._program
 
     def _gains(self) -> SpeedHoldGains:
-        kp, ki, limit, _ = (self._values[n] for n in SPEED_HOLD_PARAMETERS)
-        return SpeedHoldGains(kp, ki, limit)
+        if self._gains_cache is None:
+            kp, ki, limit, _ = (self._values[n] for n in SPEED_HOLD_PARAMETERS)
+            self._gains_cache = SpeedHoldGains(kp, ki, limit)
+        return self._gains_cache
+
+    def _hold(self) -> float:
+        """The speed hold's torque at the communication point, computed once for all wheels."""
+        key = (self._time, self._values["vx"], self._held())
+        if self._hold_cache is None or self._hold_cache[0] != key:
+            target = self.program.speed.at_communication_point(self._time)
+            self._hold_cache = (key, hold_torque(self._gains(), key[2], target, key[1]))
+        return self._hold_cache[1]
 
     def _held(self) -> float:
         return self._values["hold_torque0"] if self._integral is None else self._integral
@@ -90,9 +104,7 @@ class DriverSchedule(PortSlave):
         share = program.hold[wheel].at_communication_point(t)
         if share == 0.0:
             return torque
-        gains = self._gains()
-        hold = hold_torque(gains, self._held(), program.speed.at_communication_point(t), self._values["vx"])
-        return limited(torque + share * hold, gains.torque_limit)
+        return drive_torque(torque, share, self._hold(), self._gains().torque_limit)
 
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._time = start_time

@@ -44,10 +44,22 @@ def hold_torque(gains: SpeedHoldGains, integral: float, target: float, speed: fl
     return limited(gains.gain * (target - speed) + integral, gains.torque_limit)
 
 
-def advance_integral(gains: SpeedHoldGains, integral: float, target: float, speed: float, h: float) -> float:
-    """The integral after ``h`` [s] with the error held (conditional integration)."""
+def integral_rate(gains: SpeedHoldGains, integral: float, target: float, speed: float) -> float:
+    """dI/dt [N m/s]: Ki e, or 0 while the torque is in its limit and e would push it further
+    (conditional integration)."""
     error = target - speed
     unlimited = gains.gain * error + integral
     if abs(unlimited) >= gains.torque_limit and error * unlimited > 0.0:
-        return integral
-    return limited(integral + gains.integral_gain * error * h, gains.torque_limit)
+        return 0.0
+    return gains.integral_gain * error
+
+
+def advance_integral(gains: SpeedHoldGains, integral: float, target: float, speed: float, h: float) -> float:
+    """The integral after ``h`` [s] with the error held, kept within the limit."""
+    return limited(integral + integral_rate(gains, integral, target, speed) * h, gains.torque_limit)
+
+
+def drive_torque(schedule_torque: float, share: float, hold: float, limit: float) -> float:
+    """A wheel's torque [N m]: its schedule's plus ``share`` of the hold torque, within the motor's
+    limit; a wheel without a share (not driven, a failed motor) keeps its schedule's."""
+    return limited(schedule_torque + share * hold, limit) if share != 0.0 else schedule_torque

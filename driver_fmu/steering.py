@@ -31,14 +31,21 @@ def _axles(positions: Sequence[tuple[float, float]]) -> tuple[float, float]:
     return max(xs), min(xs)
 
 
+def _centre(geometry: str, command: float, positions: Sequence[tuple[float, float]]) -> tuple[float, float]:
+    """The centre of rotation (x_c, y_c) of a single-centre geometry, y_c positive in a left turn."""
+    x_front, x_rear = _axles(positions)
+    x_c = x_rear if geometry == "ackermann" else 0.5 * (x_front + x_rear)
+    return x_c, (x_front - x_c) / math.tan(command)
+
+
 def wheel_angles(geometry: str, command: float, positions: Sequence[tuple[float, float]]) -> list[float]:
     """Steering angle [rad] of every wheel for the command ``command`` [rad], within +-90 deg."""
     if geometry not in GEOMETRIES:
         raise ValueError(f"steering geometry must be one of {', '.join(GEOMETRIES)}, got {geometry!r}")
-    x_front, x_rear = _axles(positions)
     if geometry == "crab":
         return [command] * len(positions)
     if geometry in ("front", "double"):
+        x_front, x_rear = _axles(positions)
         angles = []
         for x, _ in positions:
             if x == x_front:
@@ -50,10 +57,8 @@ def wheel_angles(geometry: str, command: float, positions: Sequence[tuple[float,
         return angles
     if command == 0.0:
         return [0.0] * len(positions)
-    # the centre of rotation (x_c, y_c): y_c = R, positive in a left turn
-    x_c = x_rear if geometry == "ackermann" else 0.5 * (x_front + x_rear)
-    radius = (x_front - x_c) / math.tan(command)
-    return [math.atan((x - x_c) / (radius - y)) for x, y in positions]
+    x_c, y_c = _centre(geometry, command, positions)
+    return [math.atan((x - x_c) / (y_c - y)) for x, y in positions]
 
 
 def turning_radius(geometry: str, command: float, positions: Sequence[tuple[float, float]]) -> float:
@@ -63,7 +68,5 @@ def turning_radius(geometry: str, command: float, positions: Sequence[tuple[floa
         raise ValueError(f"{geometry!r} steering has no single centre of rotation")
     if command == 0.0:
         return math.inf
-    x_front, x_rear = _axles(positions)
-    x_c = x_rear if geometry == "ackermann" else 0.5 * (x_front + x_rear)
-    y_c = (x_front - x_c) / math.tan(command)
+    x_c, y_c = _centre(geometry, command, positions)
     return math.copysign(math.hypot(x_c, y_c), y_c)

@@ -235,12 +235,10 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
         damping = shear_damping(patch, p.soil, p.spin_inertia, p.wheel_radius, p.shear_damping_ratio)
         tr = Traction(slip_ratio(rim_speed, v_xw, p.v_eps), slip_angle(v_xw, v_yw, p.v_eps),
                       *traction_from_shear(patch, shear_x, shear_y, p.soil, rates, damping))
-    else:
-        tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
-    if p.transient_slip:
         fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps, sigma)
         fx_w -= resistance_damping(patch, p.static_wheel_load, p.gravity, p.shear_damping_ratio) * (v_xw - abs(v_xw) * sigma)
     else:
+        tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
         fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
     fx, fy = to_body_frame(fx_w, fy_w, steer)
     rc = patch.compaction_resistance
@@ -496,29 +494,45 @@ def _solve3(m: list[list[float]], b: list[float]) -> list[float]:
     return x
 
 
+def _ros2_step(rates, y: list[float], dt: float, scales: tuple[float, ...], rtol: float) -> tuple[list[float], float]:
+    """One ROS2 step of ``dt`` from ``y``: the new state and its error ratio (<= 1: within tolerance).
+
+    ``rates(y, stage)`` gives dy/dt at the start (stage 0) or the end (stage 1) of
+    the step; the Jacobian is taken by forward differences at the start.
+    """
+    n = len(y)
+    f0 = rates(y, 0)
+    jacobian = [[0.0] * n for _ in range(n)]
+    for c in range(n):
+        delta = 1e-7 * max(abs(y[c]), scales[c] / rtol)
+        probe = y[:]
+        probe[c] += delta
+        fc = rates(probe, 0)
+        for row in range(n):
+            jacobian[row][c] = (fc[row] - f0[row]) / delta
+    gdt = _ROS2_GAMMA * dt
+    m = [[(1.0 if i == k else 0.0) - gdt * jacobian[i][k] for k in range(n)] for i in range(n)]
+    k1 = _solve3(m, f0)
+    f1 = rates([a + dt * b for a, b in zip(y, k1)], 1)
+    k2 = _solve3(m, [a - 2.0 * b for a, b in zip(f1, k1)])
+    y_1 = [a + dt * (1.5 * b + 0.5 * c) for a, b, c in zip(y, k1, k2)]
+    ratio = max(abs(0.5 * dt * (a + b)) / (sc + rtol * max(abs(ya), abs(yb))) for a, b, sc, ya, yb in zip(k1, k2, scales, y, y_1))
+    return y_1, ratio
+
+
 def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float, patch: Contact | None) -> StepResult:
     """:func:`advance` for the transient slip model: spin and shear displacements (SPEC §11)
     by ROS2 with adaptive substeps (the same tolerances as the steady spin, the
     displacements to ``spin_tolerance`` of the contact length), the resistance
     direction and the unsprung mass exactly (inputs held)."""
-    z_u, vz_u, omega, shear_x, shear_y, sigma = x
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     r, inertia, soil, v_eps = p.wheel_radius, p.spin_inertia, p.soil, p.v_eps
     rtol = p.spin_tolerance
-    torque = u.torque
-
-    def rates(y: list[float], patch_: Contact) -> list[float]:
-        dj = shear_rates(r * y[0], v_xw, v_yw, y[1], y[2], patch_.contact_length, v_eps)
-        damping = shear_damping(patch_, soil, inertia, r, p.shear_damping_ratio)
-        _, fx, _ = traction_from_shear(patch_, y[1], y[2], soil, dj, damping)
-        return [(torque - r * fx) / inertia, dj[0], dj[1]]
-
-    state = [z_u, vz_u, omega, shear_x, shear_y, sigma]
+    state = list(x)  # z_u, vz_u, omega, shear_x, shear_y, sigma
     cache = [patch]
 
     def attempt(dt: float):
         z_u, vz_u = state[0], state[1]
-        y = state[2:5]
         z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
         load_0 = wheel_load(p, u.terrain_z, z_u)
         patch = cache[0]
@@ -526,25 +540,16 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
             patch = cache[0] = contact(load_0, r, p.wheel_width, soil)
         load_1 = wheel_load(p, u.terrain_z, z_1)
         patch_1 = patch if patch.wheel_load == load_1 else contact(load_1, r, p.wheel_width, soil)
+        stages = [(q, shear_damping(q, soil, inertia, r, p.shear_damping_ratio)) for q in (patch, patch_1)]
+
+        def rates(y: list[float], stage: int) -> list[float]:
+            q, damping = stages[stage]
+            dj = shear_rates(r * y[0], v_xw, v_yw, y[1], y[2], q.contact_length, v_eps)
+            _, fx, _ = traction_from_shear(q, y[1], y[2], soil, dj, damping)
+            return [(u.torque - r * fx) / inertia, dj[0], dj[1]]
+
         length = max(patch.contact_length, patch_1.contact_length, 1e-3)
-        scales = (rtol * v_eps / r, rtol * length, rtol * length)
-        f0 = rates(y, patch)
-        jacobian = [[0.0] * 3 for _ in range(3)]
-        for c in range(3):
-            delta = 1e-7 * max(abs(y[c]), scales[c] / rtol)
-            probe = y[:]
-            probe[c] += delta
-            fc = rates(probe, patch)
-            for row in range(3):
-                jacobian[row][c] = (fc[row] - f0[row]) / delta
-        gdt = _ROS2_GAMMA * dt
-        m = [[(1.0 if i == k else 0.0) - gdt * jacobian[i][k] for k in range(3)] for i in range(3)]
-        k1 = _solve3(m, f0)
-        f1 = rates([a + dt * b for a, b in zip(y, k1)], patch_1)
-        k2 = _solve3(m, [a - 2.0 * b for a, b in zip(f1, k1)])
-        y_1 = [a + dt * (1.5 * b + 0.5 * c) for a, b, c in zip(y, k1, k2)]
-        ratio = max(abs(0.5 * dt * (a + b)) / (sc + rtol * max(abs(ya), abs(yb)))
-                    for a, b, sc, ya, yb in zip(k1, k2, scales, y, y_1))
+        y_1, ratio = _ros2_step(rates, state[2:5], dt, (rtol * v_eps / r, rtol * length, rtol * length), rtol)
 
         def commit() -> None:
             sigma_1 = resistance_direction(state[5], v_xw, 0.5 * (patch.contact_length + patch_1.contact_length), dt)

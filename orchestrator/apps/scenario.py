@@ -24,7 +24,7 @@ from wheel_fmu.soil import Soil
 from ..rover.inputs import DriveInputs, Schedule, SpeedHold
 from ..rover.run import COUPLINGS, EXTRAPOLATIONS
 from ..rover.spec import PortMapping, SystemSpec, UnitSpec
-from ..rover.static import climb_torque
+from ..rover.static import climb_torque, holding_torque
 from ..rover.topology import ParameterChange
 from ..rover.vehicle import Rover
 from .tables import ScenarioError, Table, read_toml
@@ -123,17 +123,12 @@ class Scenario:
 
     def rover(self) -> Rover:
         soil = Soil()
-        soil_values = dict(self.soil_overrides)
-        if "friction_angle_deg" in soil_values:
-            soil_values["friction_angle"] = math.radians(soil_values.pop("friction_angle_deg"))
-        soil = replace(soil, **soil_values)
+        soil = replace(soil, **_soil_si(self.soil_overrides))
         per_wheel = {}
         for ref, values in self.per_wheel.items():
             index = self.wheel_index(ref, f"wheel.{ref}")
             values = dict(values)
-            unit_soil = {k[5:]: values.pop(k) for k in list(values) if k.startswith("soil.")}
-            if "friction_angle_deg" in unit_soil:
-                unit_soil["friction_angle"] = math.radians(unit_soil.pop("friction_angle_deg"))
+            unit_soil = _soil_si({k[5:]: values.pop(k) for k in list(values) if k.startswith("soil.")})
             if unit_soil:
                 values["soil"] = replace(soil, **unit_soil)
             per_wheel[index] = values
@@ -190,9 +185,8 @@ class Scenario:
             grade = -start.grade_pitch
         if self.initial_speed != 0.0:
             torque0 = climb_torque(rover, grade, driven=driven) * math.copysign(1.0, self.initial_speed)
-        else:  # at rest the soil resists nothing: hold the rover against the slope
-            ch = rover.chassis
-            torque0 = rover.wheels[0].wheel_radius * ch.planar_mass * ch.gravity * math.sin(grade) / driven
+        else:
+            torque0 = holding_torque(rover, grade, driven=driven)
         return SpeedHold(self.speed, gains, shares, min(max(torque0, -gains.torque_limit), gains.torque_limit))
 
     def parameter_events(self) -> list[ParameterChange]:
@@ -271,12 +265,17 @@ def _driver_settings(table: Table, speed: Schedule | None) -> dict[str, float]:
     return out
 
 
+def _soil_si(values: Mapping[str, float]) -> dict[str, float]:
+    """Soil keys as the wheel unit's names in SI: friction_angle_deg becomes friction_angle [rad]."""
+    out = dict(values)
+    if "friction_angle_deg" in out:
+        out["friction_angle"] = math.radians(out.pop("friction_angle_deg"))
+    return out
+
+
 def _soil_values(table: Table) -> dict[str, float]:
-    """Soil keys of a table, checked, as the wheel unit's names in SI (friction_angle_deg in rad)."""
-    values = _overrides(table, _SOIL_KEYS)
-    if "friction_angle_deg" in values:
-        values["friction_angle"] = math.radians(values.pop("friction_angle_deg"))
-    return values
+    """Soil keys of a table, checked, in SI."""
+    return _soil_si(_overrides(table, _SOIL_KEYS))
 
 
 def _wheel_overrides(table: Table) -> dict[str, float | bool]:

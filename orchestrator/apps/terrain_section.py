@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from terrain_fmu.procedural import LunarField, lunar_field
-from terrain_fmu.surface import Bump, Crater, Plane, Ramp, Rock, SoilRegion, Step, Terrain
+from terrain_fmu.surface import FRESH_DEPTH_RATIO, FRESH_RIM_RATIO, Bump, Crater, Plane, Ramp, Rock, SoilRegion, Step, Terrain
 
 from ..rover.terrain import HeightMapError, load_height_map
 from .tables import ScenarioError, Table
@@ -89,7 +89,8 @@ def _component(kind: str, t: Table, base: Path) -> list[Any]:
                      _direction(t))]
     if kind == "crater":
         return [Crater(t.number("x", required=True), t.number("y", required=True), t.number("diameter", required=True, positive=True),
-                       t.number("depth_ratio", 0.196, minimum=0.0, maximum=0.5), t.number("rim_ratio", 0.036, minimum=0.0, maximum=0.2))]
+                       t.number("depth_ratio", FRESH_DEPTH_RATIO, minimum=0.0, maximum=0.5),
+                       t.number("rim_ratio", FRESH_RIM_RATIO, minimum=0.0, maximum=0.2))]
     if kind == "rock":
         diameter = t.number("diameter", required=True, positive=True)
         return [Rock(t.number("x", required=True), t.number("y", required=True), diameter,

@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from chassis_fmu import dynamics as chassis
-from driver_fmu.speed_hold import advance_integral, hold_torque, limited
+from driver_fmu.speed_hold import drive_torque, hold_torque, integral_rate
 from terrain_fmu.ground import Ground, GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu import unit as wheel
@@ -62,19 +62,19 @@ class _Model:
             return None
         return ground(self.terrain, self.plane, cs.X, cs.Y, cs.yaw, self.rover.wheels[0].wheel_radius, self.rover.chassis.gravity)
 
-    def torques(self, t: float, y: np.ndarray, vx: float) -> list[float]:
-        torques, _, _ = self.inputs.at(t)
+    def torques(self, t: float, torques: list[float], y: np.ndarray, vx: float) -> list[float]:
+        """The schedules' ``torques`` at ``t`` with the speed hold's share added."""
         hold = self.hold
         if hold is None:
             return torques
         u = hold_torque(hold.gains, float(y[-1]), hold.target(t), vx)
-        return [limited(T + share(t) * u, hold.gains.torque_limit) if share(t) != 0.0 else T for T, share in zip(torques, hold.share)]
+        return [drive_torque(T, share(t), u, hold.gains.torque_limit) for T, share in zip(torques, hold.share)]
 
     def evaluate(self, y: np.ndarray, t: float):
         """Chassis state, ground, per-wheel (params, state, inputs, outputs) and force resultants."""
         cs = chassis.ChassisState(*y[:N_CHASSIS].tolist())
-        _, steers, terrain_z = self.inputs.at(t)
-        torques = self.torques(t, y, cs.vx)
+        scheduled, steers, terrain_z = self.inputs.at(t)
+        torques = self.torques(t, scheduled, y, cs.vx)
         g = self.ground(cs)
         flat = y.tolist()
         units = []
@@ -96,11 +96,7 @@ class _Model:
             dy.extend(wheel.derivative(params, ws, u, out))
         hold = self.hold
         if hold is not None:
-            integral = float(y[-1])
-            target = hold.target(t)
-            # the continuous form of advance_integral: frozen while it would push into the limit
-            moved = advance_integral(hold.gains, integral, target, cs.vx, 1.0)
-            dy.append(0.0 if moved == integral else hold.gains.integral_gain * (target - cs.vx))
+            dy.append(integral_rate(hold.gains, float(y[-1]), hold.target(t), cs.vx))
         return np.array(dy)
 
 

@@ -118,6 +118,13 @@ def climb_torque(rover: Rover, grade: float, weights: Sequence[float] | None = N
     return rover.wheels[0].wheel_radius * (ch.planar_mass * ch.gravity * math.sin(grade) + resistance) / (driven or rover.n_wheels)
 
 
+def holding_torque(rover: Rover, grade: float, *, driven: int | None = None) -> float:
+    """The equal torque [N m] of ``driven`` wheels (default all) that holds the rover at rest on
+    ``grade`` [rad]: at rest the soil's resistances do not act, only the weight along the slope."""
+    ch = rover.chassis
+    return rover.wheels[0].wheel_radius * ch.planar_mass * ch.gravity * math.sin(grade) / (driven or rover.n_wheels)
+
+
 def steady_climb(rover: Rover, grade: float) -> SteadyClimb:
     """T_grade of SPEC §8 on ``grade`` [rad]: the equal wheel torque of a steady straight
     climb, with each wheel's load and slip. Every wheel is driven."""

@@ -68,9 +68,19 @@ def plot_terrain_run(result: RunResult, terrain: Terrain, positions: Sequence[tu
     """``terrain.png``, ``elevation.png`` and, with the motor torques recorded, ``drive_power.png``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
     if not all(f"chassis.{v}" in result.signals for v in ("X", "Y", "yaw")):
-        return written
+        return []
+    distance = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(result["chassis.X"]), np.diff(result["chassis.Y"])))])
+    written = [_relief_figure(result, terrain, positions, out / "terrain.png", title),
+               _elevation_figure(result, terrain, distance, out / "elevation.png", title)]
+    power_signals = [(f"wheel{i}.torque", f"wheel{i}.omega") for i in range(1, len(positions) + 1)]
+    if all(a in result.signals and b in result.signals for a, b in power_signals):
+        power = np.sum([result[a] * result[b] for a, b in power_signals], axis=0)
+        written.append(_power_figure(result.time, power, distance, out / "drive_power.png", title))
+    return written
+
+
+def _relief_figure(result: RunResult, terrain: Terrain, positions, path: Path, title: str) -> Path:
     x_range, y_range = _extent(result, positions)
     fig, ax = plt.subplots(figsize=(9, 6))
     mappable = _relief(ax, terrain, x_range, y_range)
@@ -83,9 +93,10 @@ def plot_terrain_run(result: RunResult, terrain: Terrain, positions: Sequence[tu
     fig.colorbar(mappable, ax=ax, label="terrain height H [m]", fraction=0.03, pad=0.02)
     ax.legend(loc="upper left", fontsize="small")
     ax.set_title(f"{title} — terrain, path and wheel tracks".strip(" —"))
-    written.append(_save(fig, out / "terrain.png"))
+    return _save(fig, path)
 
-    distance = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(result["chassis.X"]), np.diff(result["chassis.Y"])))])
+
+def _elevation_figure(result: RunResult, terrain: Terrain, distance: np.ndarray, path: Path, title: str) -> Path:
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     if "terrain.ground_z" in result.signals:
         ax1.plot(distance, result["terrain.ground_z"], color="tab:brown", label="ground plane under the CoG")
@@ -103,24 +114,22 @@ def plot_terrain_run(result: RunResult, terrain: Terrain, positions: Sequence[tu
     for a in (ax1, ax2):
         a.grid(True, alpha=0.3)
     ax1.set_title(f"{title} — elevation and grade along the path".strip(" —"))
-    written.append(_save(fig, out / "elevation.png"))
+    return _save(fig, path)
 
-    power_signals = [(f"wheel{i}.torque", f"wheel{i}.omega") for i in range(1, len(positions) + 1)]
-    if all(a in result.signals and b in result.signals for a, b in power_signals):
-        power = np.sum([result[a] * result[b] for a, b in power_signals], axis=0)
-        energy = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(result.time))])
-        per_metre = np.divide(energy, distance, out=np.full_like(energy, np.nan), where=distance > 1.0)
-        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-        ax1.plot(distance, power / 1e3, color="tab:red")
-        ax1.set_ylabel("drive power Σ T ω [kW]")
-        ax2.plot(distance, per_metre / 1e3, color="tab:purple")
-        ax2.set_ylabel("energy per metre [kJ/m]")
-        ax2.set_xlabel("distance along the path [m]")
-        for a in (ax1, ax2):
-            a.grid(True, alpha=0.3)
-        ax1.set_title(f"{title} — drive power and energy per metre".strip(" —"))
-        written.append(_save(fig, out / "drive_power.png"))
-    return written
+
+def _power_figure(time: np.ndarray, power: np.ndarray, distance: np.ndarray, path: Path, title: str) -> Path:
+    energy = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(time))])
+    per_metre = np.divide(energy, distance, out=np.full_like(energy, np.nan), where=distance > 1.0)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax1.plot(distance, power / 1e3, color="tab:red")
+    ax1.set_ylabel("drive power Σ T ω [kW]")
+    ax2.plot(distance, per_metre / 1e3, color="tab:purple")
+    ax2.set_ylabel("energy per metre [kJ/m]")
+    ax2.set_xlabel("distance along the path [m]")
+    for a in (ax1, ax2):
+        a.grid(True, alpha=0.3)
+    ax1.set_title(f"{title} — drive power and energy per metre".strip(" —"))
+    return _save(fig, path)
 
 
 def animate_run(result: RunResult, terrain: Terrain | None, positions: Sequence[tuple[float, float]], path: str | Path, *,
