@@ -2,11 +2,21 @@
 
 Its outputs at time t are the schedules evaluated at t, so a tool that knows
 nothing of scenario files replays a maneuver's torque and steering inputs.
-With a target speed in the schedule, ``wheel<i>.drive_torque`` adds each
-wheel's share of the speed hold's torque (SPEC §8), the continuous PI
-controller at the ``vx`` set at t. Its integral advances in ``do_step`` by
-the midpoint rule, with ``vx`` extrapolated to the middle of the step from
-its values at t and at the communication point before.
+The closed loops act on the inputs set at t:
+
+- with a target speed, ``wheel<i>.drive_torque`` adds each wheel's share of
+  the speed hold's torque (SPEC §8), the PI controller at ``vx``;
+- with a target yaw rate (or a skid-steered path), it adds each wheel's side
+  of the yaw-rate hold's torque, the PI controller at ``yaw_rate``; a
+  scheduled rate's target is raised by the heading error to the rate's
+  integral from the start heading (``yaw``);
+- with a path, ``wheel<i>.drive_steer`` is pure pursuit's steering at the
+  pose ``X``, ``Y``, ``yaw`` (:mod:`.path`).
+
+The integrals advance in ``do_step`` by the midpoint rule, the rate
+extrapolated to the middle of the step from its values at t and at the
+communication point before; the place on the path is searched from where it
+was found at the communication point before.
 """
 
 from __future__ import annotations
@@ -16,36 +26,80 @@ from typing import Any
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .ports import MAX_WHEELS, PORTS, SPEED_HOLD_PARAMETERS
+from .holds import PIGains, advance_integral, drive_torque, hold_torque, yaw_rate_command
+from .path import Pursuit, pursue
+from .ports import MAX_WHEELS, PATH_PARAMETERS, PORTS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from .schedule import DriverProgram, decode_schedules
-from .speed_hold import SpeedHoldGains, advance_integral, drive_torque, hold_torque
+from .steering import wheel_angles
+
+_NO_PATH = Pursuit(0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+class _Hold:
+    """A PI hold's integral over the run, and its torque cached per communication point."""
+
+    def __init__(self) -> None:
+        self.integral: float | None = None  # None until the first step
+        self.previous: float | None = None  # the rate at the communication point before
+        self._cache: tuple[tuple[float, ...], float] | None = None
+
+    def value(self, integral0: float) -> float:
+        return integral0 if self.integral is None else self.integral
+
+    def torque(self, gains: PIGains, integral0: float, time: float, target: float, rate: float) -> float:
+        key = (time, target, rate, self.value(integral0))
+        if self._cache is None or self._cache[0] != key:
+            self._cache = (key, hold_torque(gains, key[3], target, rate))
+        return self._cache[1]
+
+    def advance(self, gains: PIGains, integral0: float, target: float, rate: float, h: float) -> None:
+        mid = rate if self.previous is None else 1.5 * rate - 0.5 * self.previous
+        self.integral = advance_integral(gains, self.value(integral0), target, mid, h)
+        self.previous = rate
+
+    def state(self) -> tuple[float | None, float | None]:
+        return self.integral, self.previous
+
+    def restore(self, state: tuple[float | None, float | None]) -> None:
+        self.integral, self.previous = state
 
 
 class DriverSchedule(PortSlave):
-    """Torque and steering of every wheel over time, from a JSON schedule parameter, with an optional speed hold."""
+    """Torque and steering of every wheel over time, from a JSON schedule parameter, with optional
+    speed and yaw-rate holds and a path follower."""
 
-    description = f"Driver of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules, speed hold (SPEC §8)"
+    description = (f"Driver of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules,"
+                   " speed hold (SPEC §8), yaw-rate hold and pure-pursuit path following")
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:
         self._values: dict[str, Any] = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._program: DriverProgram | None = None
         self._time = 0.0
-        self._integral: float | None = None  # speed hold; None until the first step
-        self._previous: float | None = None  # vx at the communication point before
-        self._gains_cache: SpeedHoldGains | None = None
-        self._hold_cache: tuple[tuple[float, float, float], float] | None = None  # ((t, vx, integral), hold torque)
+        self._speed = _Hold()
+        self._yaw = _Hold()
+        self._progress = 0.0  # [m] along the path, at the communication point before
+        self._start: tuple[float, float] | None = None  # (time, heading) of the first step
+        self._gains_cache: dict[str, PIGains] = {}
+        self._pursuit_cache: tuple[tuple[float, ...], Pursuit, list[float]] | None = None
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
         name = port.name
         if port.causality != "output":
             return lambda: self._values[name]
+        if not name.startswith("wheel"):
+            field = {"cross_track_error": "cross_track", "heading_error": "heading_error", "path_progress": "progress"}.get(name)
+            if field is None:
+                return self._yaw_rate_target
+            return lambda: getattr(self._pursuit()[0], field)
         wheel, signal = name.split(".")
         index = int(wheel[5:]) - 1
         if signal == "steer":
             return lambda: self._steer(index)
-        return lambda: self._torque(index, with_hold=signal == "drive_torque")
+        if signal == "drive_steer":
+            return lambda: self._drive_steer(index)
+        return lambda: self._torque(index, closed_loop=signal == "drive_torque")
 
     def setter(self, port: Port):
         if port.causality == "output":
@@ -56,8 +110,8 @@ class DriverSchedule(PortSlave):
             self._values[name] = value
             if name == "schedule":
                 self._program = None
-            if name in SPEED_HOLD_PARAMETERS:
-                self._gains_cache = None
+            if name in (*SPEED_HOLD_PARAMETERS, *YAW_HOLD_PARAMETERS):
+                self._gains_cache.clear()
 
         return set_value
 
@@ -65,63 +119,90 @@ class DriverSchedule(PortSlave):
     def program(self) -> DriverProgram:
         if self._program is None:
             self._program = decode_schedules(self._values["schedule"])
+            if self._program.path is not None:
+                self._program.path.path.check_lookahead(self._values["lookahead"])
         return self._program
 
-    def _gains(self) -> SpeedHoldGains:
-        if self._gains_cache is None:
-            kp, ki, limit, _ = (self._values[n] for n in SPEED_HOLD_PARAMETERS)
-            self._gains_cache = SpeedHoldGains(kp, ki, limit)
-        return self._gains_cache
+    def _gains(self, which: str) -> PIGains:
+        if which not in self._gains_cache:
+            names = SPEED_HOLD_PARAMETERS[:2] if which == "speed" else YAW_HOLD_PARAMETERS[:2]
+            self._gains_cache[which] = PIGains(*(self._values[n] for n in names), self._values["torque_limit"])
+        return self._gains_cache[which]
 
-    def _hold(self) -> float:
-        """The speed hold's torque at the communication point, computed once for all wheels."""
-        key = (self._time, self._values["vx"], self._held())
-        if self._hold_cache is None or self._hold_cache[0] != key:
-            target = self.program.speed.at_communication_point(self._time)
-            self._hold_cache = (key, hold_torque(self._gains(), key[2], target, key[1]))
-        return self._hold_cache[1]
+    def _pursuit(self) -> tuple[Pursuit, list[float]]:
+        """Pure pursuit at the pose set for the communication point, and the wheel angles it asks for."""
+        path = self.program.path
+        if path is None:
+            return _NO_PATH, []
+        v = self._values
+        key = (self._time, v["X"], v["Y"], v["yaw"], v["vx"], self._progress)
+        if self._pursuit_cache is None or self._pursuit_cache[0] != key:
+            lookahead, max_steer = (v[n] for n in PATH_PARAMETERS)
+            pursuit = pursue(path.path, path.steering, path.positions, lookahead, max_steer, key[1:4], key[4], self._progress)
+            self._pursuit_cache = (key, pursuit, wheel_angles(path.steering, pursuit.command, path.positions))
+        return self._pursuit_cache[1], self._pursuit_cache[2]
 
-    def _held(self) -> float:
-        return self._values["hold_torque0"] if self._integral is None else self._integral
-
-    def _mid_step(self) -> float:
-        """vx extrapolated to the middle of the coming step."""
-        vx = self._values["vx"]
-        return vx if self._previous is None else 1.5 * vx - 0.5 * self._previous
+    def _yaw_rate_target(self) -> float:
+        program = self.program
+        if program.yaw_rate is None:
+            return self._pursuit()[0].yaw_rate
+        v = self._values
+        t0, heading0 = self._start if self._start is not None else (self._time, v["yaw"])
+        commanded = heading0 + program.yaw_rate.integral(self._time) - program.yaw_rate.integral(t0)
+        return yaw_rate_command(program.yaw_rate.at_communication_point(self._time), commanded, v["yaw"], v["heading_gain"])
 
     def _steer(self, wheel: int) -> float:
         program = self.program
         return program.steer[wheel].at_communication_point(self._time) if wheel < len(program.steer) else 0.0
 
-    def _torque(self, wheel: int, *, with_hold: bool) -> float:
+    def _drive_steer(self, wheel: int) -> float:
+        if self.program.path is None:
+            return self._steer(wheel)
+        angles = self._pursuit()[1]
+        return angles[wheel] if wheel < len(angles) else 0.0
+
+    def _torque(self, wheel: int, *, closed_loop: bool) -> float:
         program = self.program
         if wheel >= len(program.torque):
             return 0.0
         t = self._time
         torque = program.torque[wheel].at_communication_point(t)
-        if not with_hold or program.speed is None:
+        if not closed_loop:
             return torque
-        share = program.hold[wheel].at_communication_point(t)
-        if share == 0.0:
+        share = program.hold[wheel].at_communication_point(t) if program.speed is not None else 0.0
+        side = program.side[wheel].at_communication_point(t) if program.yaw_hold else 0.0
+        if share == 0.0 and side == 0.0:
             return torque
-        return drive_torque(torque, share, self._hold(), self._gains().torque_limit)
+        v = self._values
+        speed_hold = 0.0 if share == 0.0 else self._speed.torque(
+            self._gains("speed"), v["hold_torque0"], t, program.speed.at_communication_point(t), v["vx"])
+        yaw_hold = 0.0 if side == 0.0 else self._yaw.torque(self._gains("yaw"), 0.0, t, self._yaw_rate_target(), v["yaw_rate"])
+        return drive_torque(torque, share, speed_hold, v["torque_limit"], side, yaw_hold)
 
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._time = start_time
 
     def step(self, current_time: float, step_size: float) -> bool:
         program = self.program
+        v = self._values
+        if self._start is None:
+            self._start = (current_time, v["yaw"])
         if program.speed is not None:
             target = program.speed.at_communication_point(current_time)
-            self._integral = advance_integral(self._gains(), self._held(), target, self._mid_step(), step_size)
-            self._previous = self._values["vx"]
+            self._speed.advance(self._gains("speed"), v["hold_torque0"], target, v["vx"], step_size)
+        if program.yaw_hold:
+            self._yaw.advance(self._gains("yaw"), 0.0, self._yaw_rate_target(), v["yaw_rate"], step_size)
+        if program.path is not None:
+            self._progress = self._pursuit()[0].progress
         self._time = current_time + step_size
         return True
 
     def internal_state(self) -> dict[str, Any]:
-        return {"time": self._time, "integral": self._integral, "previous": self._previous}
+        return {"time": self._time, "speed": self._speed.state(), "yaw": self._yaw.state(), "progress": self._progress, "start": self._start}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._time = values["time"]
-        self._integral = values["integral"]
-        self._previous = values["previous"]
+        self._speed.restore(tuple(values["speed"]))
+        self._yaw.restore(tuple(values["yaw"]))
+        self._progress = values["progress"]
+        self._start = None if values["start"] is None else tuple(values["start"])

@@ -5,17 +5,31 @@ the step (FMI variability ``discrete``), which is what a master holds for
 them: a schedule switching at a communication point is then exact. The
 speed hold's ``drive_torque`` varies continuously with the chassis speed and
 is declared so, for the master to predict it over the step like any
-continuous signal.
+continuous signal; so do the path follower's ``drive_steer`` and errors,
+functions of the chassis pose.
 """
 
 from __future__ import annotations
 
 from fmu_common.ports import Port
 
-from .speed_hold import DEFAULT_TORQUE_LIMIT
+from .holds import DEFAULT_TORQUE_LIMIT
 
 MAX_WHEELS = 12
 SPEED_HOLD_PARAMETERS = ("speed_gain", "speed_integral_gain", "torque_limit", "hold_torque0")
+YAW_HOLD_PARAMETERS = ("yaw_rate_gain", "yaw_rate_integral_gain", "heading_gain")
+DEFAULT_HEADING_GAIN = 0.5  # [1/s]
+PATH_PARAMETERS = ("lookahead", "max_steer")
+POSE_INPUTS = ("X", "Y", "yaw")
+DEFAULT_LOOKAHEAD = 4.0  # [m]
+DEFAULT_MAX_STEER = 0.7853981633974483  # [rad], 45 deg
+PATH_OUTPUTS = {
+    "cross_track_error": ("m", "Signed distance of the CoG from the path, positive to its left (0 without a path)"),
+    "heading_error": ("rad", "Heading minus the path's heading at the CoG, in (-pi, pi] (0 without a path)"),
+    "path_progress": ("m", "Arc length along the path of the follower's reference point (0 without a path)"),
+    "yaw_rate_target": ("rad/s", "Target of the yaw-rate hold: the schedule's, or a skid-steered path's (0 without a yaw-rate hold)"),
+}
+_CLOSED_LOOP = ("vx", "yaw_rate", *POSE_INPUTS)
 
 PORTS: list[Port] = [
     *(
@@ -26,20 +40,40 @@ PORTS: list[Port] = [
     ),
     *(
         Port(f"wheel{i}.drive_torque", "output", "N.m",
-             f"Wheel {i} driving torque with the speed hold: the schedule plus its share of the PI torque, continuous in time",
-             depends_on=("vx",))
+             f"Wheel {i} driving torque with the holds: the schedule plus its share of the speed hold's torque and its side's"
+             " of the yaw-rate hold's, continuous in time", depends_on=_CLOSED_LOOP)
         for i in range(1, MAX_WHEELS + 1)
     ),
+    *(
+        Port(f"wheel{i}.drive_steer", "output", "rad",
+             f"Wheel {i} steering angle with the path follower (the schedule's without a path), continuous in time",
+             depends_on=POSE_INPUTS)
+        for i in range(1, MAX_WHEELS + 1)
+    ),
+    *(Port(name, "output", unit, desc, depends_on=_CLOSED_LOOP) for name, (unit, desc) in PATH_OUTPUTS.items()),
     Port("vx", "input", "m/s", "Chassis longitudinal speed, for the speed hold", 0.0),
+    Port("yaw_rate", "input", "rad/s", "Chassis yaw rate, for the yaw-rate hold", 0.0),
+    Port("X", "input", "m", "Chassis CoG position X, for the path follower", 0.0),
+    Port("Y", "input", "m", "Chassis CoG position Y, for the path follower", 0.0),
+    Port("yaw", "input", "rad", "Chassis heading, for the path follower", 0.0),
     Port(
         "schedule", "parameter", "1",
-        'Per-wheel schedules as JSON: {"wheels": [{"torque": {"times", "values", "interpolation"}, "steer": {...}, "hold": {...}}, ...],'
-        ' "speed": {...}}; "speed" (target [m/s]) turns the speed hold on, "hold" is a wheel\'s share of its torque',
+        'Per-wheel schedules as JSON: {"wheels": [{"torque": {"times", "values", "interpolation"}, "steer": {...}, "hold": {...},'
+        ' "side": {...}}, ...], "speed": {...}, "yaw_rate": {...}, "path": {"points": [[X, Y], ...], "steering", "positions"}};'
+        ' "speed" (target [m/s]) turns the speed hold on, "hold" is a wheel\'s share of its torque; "yaw_rate" (target [rad/s])'
+        ' turns the yaw-rate hold on, "side" is a wheel\'s share of its torque (+1 right, -1 left); "path" is followed by pure'
+        ' pursuit with the steering geometry of wheels at "positions" [m]',
         "", variability="fixed", type="String",
     ),
     Port("speed_gain", "parameter", "N.s", "Speed hold proportional gain Kp [N m per m/s]", 0.0, variability="fixed"),
     Port("speed_integral_gain", "parameter", "N", "Speed hold integral gain Ki [N m per m]", 0.0, variability="fixed"),
     Port("torque_limit", "parameter", "N.m", "Largest motor torque of the speed hold, per motor", DEFAULT_TORQUE_LIMIT, variability="fixed"),
     Port("hold_torque0", "parameter", "N.m", "Initial value of the speed hold's integral (the torque it starts from)", 0.0, variability="fixed"),
+    Port("yaw_rate_gain", "parameter", "N.m.s/rad", "Yaw-rate hold proportional gain [N m per rad/s]", 0.0, variability="fixed"),
+    Port("yaw_rate_integral_gain", "parameter", "N.m/rad", "Yaw-rate hold integral gain [N m per rad]", 0.0, variability="fixed"),
+    Port("heading_gain", "parameter", "1/s", "Yaw-rate hold: target increase per rad of heading behind the scheduled rate's integral",
+         DEFAULT_HEADING_GAIN, variability="fixed"),
+    Port("lookahead", "parameter", "m", "Path follower's look-ahead distance along the path", DEFAULT_LOOKAHEAD, variability="fixed"),
+    Port("max_steer", "parameter", "rad", "Largest steering command of the path follower", DEFAULT_MAX_STEER, variability="fixed"),
 ]
 

@@ -10,7 +10,9 @@ import bisect
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+from .path import Path
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,14 @@ class Schedule:
         v0, v1 = self.values[i], self.values[i + 1]
         return v0 + (v1 - v0) * (min(max(t, t0), t1) - t0) / (t1 - t0)
 
+    def integral(self, t: float) -> float:
+        """The integral of the signal from 0 to ``t`` >= 0 (exact for both interpolations)."""
+        edges = [0.0, *(x for x in self.times if 0.0 < x < t), max(t, 0.0)]
+        total = 0.0
+        for lo, hi in zip(edges, edges[1:]):
+            total += (self(lo) if self.interpolation == "hold" else 0.5 * (self(lo) + self(hi))) * (hi - lo)
+        return total
+
     def scaled(self, factor: float) -> Schedule:
         return Schedule(self.times, tuple(v * factor for v in self.values), self.interpolation)
 
@@ -74,32 +84,64 @@ class Schedule:
         return cls(tuple(float(t) for t in data["times"]), tuple(float(v) for v in data["values"]), data.get("interpolation", "hold"))
 
 
-def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule], *, speed: Schedule | None = None,
-                     hold: Sequence[Schedule] = ()) -> str:
-    """The per-wheel torque [N m] and steering [rad] schedules as one JSON text; with
-    ``speed``, the speed-hold target [m/s] and each wheel's share ``hold`` of its torque."""
-    if len(torque) != len(steer) or (hold and len(hold) != len(torque)):
-        raise ValueError("torque, steer (and hold) need one schedule per wheel each")
-    wheels = []
-    for i, (t, s) in enumerate(zip(torque, steer)):
-        wheel = {"torque": t.as_dict(), "steer": s.as_dict()}
-        if speed is not None and hold:
-            wheel["hold"] = hold[i].as_dict()
-        wheels.append(wheel)
-    data: dict = {"wheels": wheels}
-    if speed is not None:
-        data["speed"] = speed.as_dict()
-    return json.dumps(data, separators=(",", ":"))
+@dataclass(frozen=True)
+class PathProgram:
+    """A path to follow (:mod:`.path`) with the ``steering`` geometry of a rover whose wheels
+    are at ``positions`` ((x, y) [m] in the chassis frame, wheel 1 first)."""
+
+    path: Path
+    steering: str
+    positions: tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True)
 class DriverProgram:
-    """What the driver unit plays: per-wheel torque, steering and speed-hold share, and the target speed."""
+    """What the driver unit plays: per-wheel torque and steering, the speed-hold target and
+    each wheel's share of its torque, the yaw-rate target and each wheel's side (+1 right,
+    -1 left, 0 not driven) of its torque, and a path to follow. Without a yaw-rate target,
+    a skid-steered path sets it."""
 
     torque: tuple[Schedule, ...] = ()
     steer: tuple[Schedule, ...] = ()
     speed: Schedule | None = None
     hold: tuple[Schedule, ...] = ()
+    yaw_rate: Schedule | None = None
+    side: tuple[Schedule, ...] = ()
+    path: PathProgram | None = None
+
+    @property
+    def yaw_hold(self) -> bool:
+        return self.yaw_rate is not None or (self.path is not None and self.path.steering == "skid")
+
+
+def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule], *, speed: Schedule | None = None,
+                     hold: Sequence[Schedule] = (), yaw_rate: Schedule | None = None, side: Sequence[Schedule] = (),
+                     path: PathProgram | None = None) -> str:
+    """The per-wheel torque [N m] and steering [rad] schedules as one JSON text; with
+    ``speed``, the speed-hold target [m/s] and each wheel's share ``hold`` of its torque;
+    with ``yaw_rate`` [rad/s] or a skid-steered ``path``, each wheel's ``side``."""
+    program = DriverProgram(tuple(torque), tuple(steer), speed, tuple(hold), yaw_rate, tuple(side), path)
+    if len(torque) != len(steer) or (hold and len(hold) != len(torque)) or (side and len(side) != len(torque)):
+        raise ValueError("torque, steer (and hold, side) need one schedule per wheel each")
+    if program.yaw_hold and not side:
+        raise ValueError("a yaw-rate hold needs each wheel's side")
+    wheels = []
+    for i, (t, s) in enumerate(zip(torque, steer)):
+        wheel = {"torque": t.as_dict(), "steer": s.as_dict()}
+        if speed is not None and hold:
+            wheel["hold"] = hold[i].as_dict()
+        if program.yaw_hold:
+            wheel["side"] = side[i].as_dict()
+        wheels.append(wheel)
+    data: dict = {"wheels": wheels}
+    if speed is not None:
+        data["speed"] = speed.as_dict()
+    if yaw_rate is not None:
+        data["yaw_rate"] = yaw_rate.as_dict()
+    if path is not None:
+        data["path"] = {"points": [list(p) for p in path.path.points], "steering": path.steering,
+                        "positions": [list(p) for p in path.positions]}
+    return json.dumps(data, separators=(",", ":"))
 
 
 def decode_schedules(text: str) -> DriverProgram:
@@ -110,6 +152,12 @@ def decode_schedules(text: str) -> DriverProgram:
     wheels = data["wheels"]
     speed = Schedule.from_dict(data["speed"]) if "speed" in data else None
     hold = tuple(Schedule.from_dict(w["hold"]) if "hold" in w else Schedule.constant(0.0) for w in wheels) if speed else ()
-    return DriverProgram(
-        tuple(Schedule.from_dict(w["torque"]) for w in wheels), tuple(Schedule.from_dict(w["steer"]) for w in wheels), speed, hold
-    )
+    path = None
+    if "path" in data:
+        p = data["path"]
+        path = PathProgram(Path(tuple(tuple(q) for q in p["points"])), p["steering"], tuple((float(x), float(y)) for x, y in p["positions"]))
+    yaw_rate = Schedule.from_dict(data["yaw_rate"]) if "yaw_rate" in data else None
+    side = tuple(Schedule.from_dict(w["side"]) if "side" in w else Schedule.constant(0.0) for w in wheels)
+    program = DriverProgram(tuple(Schedule.from_dict(w["torque"]) for w in wheels), tuple(Schedule.from_dict(w["steer"]) for w in wheels),
+                            speed, hold, yaw_rate, (), path)
+    return replace(program, side=side) if program.yaw_hold else program

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from driver_fmu.speed_hold import SpeedHoldGains, advance_integral, hold_torque, speed_hold_gains
+from driver_fmu.holds import PIGains, advance_integral, hold_torque, speed_hold_gains
 from fmu_common.gravity import gravity_components
 from orchestrator.rover.static import climb_torque, gradeability, steady_climb, steady_slip
 from orchestrator.rover.terrain import HeightMapError, load_height_map
@@ -143,7 +143,7 @@ def test_speed_hold_gains_and_anti_windup():
     # closed loop m s^2 + (N/r) Kp s + (N/r) Ki: a double pole at -0.5 rad/s
     poles = np.roots([4600.0, 6 / 0.5 * gains.gain, 6 / 0.5 * gains.integral_gain])
     assert poles == pytest.approx([-0.5, -0.5], abs=1e-6)
-    g = SpeedHoldGains(100.0, 10.0, 50.0)
+    g = PIGains(100.0, 10.0, 50.0)
     assert hold_torque(g, 0.0, 2.0, 0.0) == 50.0 and hold_torque(g, 0.0, -2.0, 0.0) == -50.0
     assert advance_integral(g, 10.0, 2.0, 0.0, 0.1) == 10.0  # saturated and pushing on: frozen
     assert advance_integral(g, 10.0, 0.0, 0.1, 0.1) == pytest.approx(9.9)  # saturated the other way: unwinds

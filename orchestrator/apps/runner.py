@@ -21,6 +21,7 @@ from ..rover.reference import simulate_reference
 from ..rover.run import run_cosimulation
 from ..rover.spec import default_fmu_dir
 from ..rover.static import format_static_table, static_table
+from ..rover.steering_figures import plot_steering_run
 from ..rover.terrain_figures import animate_run, plot_terrain_run
 from ..ssp import SspError, read_ssp
 from ..tools.build import build_fmus, fmus_up_to_date
@@ -155,11 +156,14 @@ def run_scenario(
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
     summary["wall_time_s"] = wallclock.perf_counter() - t0
     outcome = _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
-    if result is not None and len(result.time) > 1 and (figures and scenario.terrain is not None or animate):
+    steered = scenario.path is not None or scenario.yaw_rate is not None or scenario.steering not in ("front", "double", "none")
+    if result is not None and len(result.time) > 1 and (figures and (scenario.terrain is not None or steered) or animate):
         positions = system.rover.positions()
         title = f"{scenario.name} ({scenario.n_wheels} wheels)"
         if figures and scenario.terrain is not None:
             plot_terrain_run(result, scenario.terrain, positions, out / "figures", title)
+        if figures and steered:
+            plot_steering_run(result, positions, out / "figures", title, path=None if scenario.path is None else scenario.path.points)
         if animate:
             log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
     return outcome

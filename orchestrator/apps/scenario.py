@@ -15,18 +15,21 @@ from pathlib import Path
 from typing import Any
 
 from chassis_fmu.dynamics import wheel_label
-from driver_fmu.speed_hold import DEFAULT_TORQUE_LIMIT, speed_hold_gains
-from driver_fmu.steering import GEOMETRIES, wheel_angles
+from driver_fmu.holds import DEFAULT_TORQUE_LIMIT, DEFAULT_YAW_BANDWIDTH, speed_hold_gains, yaw_rate_gains
+from driver_fmu.path import Path as DriverPath
+from driver_fmu.ports import DEFAULT_HEADING_GAIN, DEFAULT_LOOKAHEAD, DEFAULT_MAX_STEER
+from driver_fmu.steering import GEOMETRIES, TORQUE_STEERED, torque_sides, wheel_angles, yaw_moment_arms
 from terrain_fmu.ground import GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu.soil import Soil
 
-from ..rover.inputs import DriveInputs, Schedule, SpeedHold
+from ..rover.inputs import DriveInputs, PathFollowing, Schedule, SpeedHold, YawRateHold
 from ..rover.run import COUPLINGS, EXTRAPOLATIONS
 from ..rover.spec import PortMapping, SystemSpec, UnitSpec
 from ..rover.static import climb_torque, holding_torque
 from ..rover.topology import ParameterChange
 from ..rover.vehicle import Rover
+from .path_section import read_path
 from .tables import ScenarioError, Table, read_toml
 from .terrain_section import read_terrain
 
@@ -83,7 +86,10 @@ class Scenario:
     terrain: Terrain | None = None
     terrain_summary: dict[str, Any] = field(default_factory=dict)
     speed: Schedule | None = None  # speed-hold target [m/s]
-    driver: dict[str, float] = field(default_factory=dict)  # speed-hold settings of [driver]
+    driver: dict[str, float] = field(default_factory=dict)  # the holds' and the path follower's settings of [driver]
+    yaw_rate: Schedule | None = None  # yaw-rate hold target [rad/s]
+    path: DriverPath | None = None
+    lookahead: float = DEFAULT_LOOKAHEAD  # [m]
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -103,6 +109,10 @@ class Scenario:
             "speed": None if self.speed is None else {"times": list(self.speed.times), "values_kmh": [v * 3.6 for v in self.speed.values],
                                                       "interpolation": self.speed.interpolation},
             "driver": self.driver,
+            "yaw_rate": None if self.yaw_rate is None else {"times": list(self.yaw_rate.times),
+                                                            "values_deg_s": [math.degrees(v) for v in self.yaw_rate.values],
+                                                            "interpolation": self.yaw_rate.interpolation},
+            "path": None if self.path is None else {"points": [list(p) for p in self.path.points], "lookahead": self.lookahead},
         }
 
     # --- mapping onto the system API ---------------------------------------
@@ -153,6 +163,14 @@ class Scenario:
                 index = ev["wheel_index"]
                 torques[index - 1] = _cut_at(torques[index - 1], ev["time"])
                 shares[index - 1] = _cut_at(shares[index - 1], ev["time"])
+        signs = torque_sides(rover.positions())
+        sides = [Schedule.constant(sign) if i in driven else zero for i, sign in enumerate(signs, start=1)]
+        for ev in self.events:
+            if "motor_failure" in ev:
+                index = ev["wheel_index"]
+                sides[index - 1] = _cut_at(sides[index - 1], ev["time"])
+        if self.steering == "point_turn":  # a positive torque turns left: the right side forward, the left side back
+            torques = [t.scaled(sign) for t, sign in zip(torques, signs)]
         front, rear = (1, 2), (n - 1, n)
         steers = []
         if self.steering in ("front", "double", "none"):
@@ -167,7 +185,27 @@ class Scenario:
             # each breakpoint's command through the geometry (between the points of a linear schedule the angles are interpolated)
             angles = [wheel_angles(self.steering, v, rover.positions()) for v in self.steer.values]
             steers = [Schedule(self.steer.times, tuple(a[i] for a in angles), self.steer.interpolation) for i in range(n)]
-        return DriveInputs(tuple(torques), tuple(steers), speed_hold=self._speed_hold(rover, tuple(shares)))
+        return DriveInputs(tuple(torques), tuple(steers), speed_hold=self._speed_hold(rover, tuple(shares)),
+                           yaw_hold=self._yaw_hold(rover, tuple(sides)), path=self._path_following())
+
+    def _yaw_hold(self, rover: Rover, sides: tuple[Schedule, ...]) -> YawRateHold | None:
+        """The yaw-rate hold of ``[inputs.yaw_rate]`` or of a skid-steered path."""
+        if self.yaw_rate is None and not (self.path is not None and self.steering == "skid"):
+            return None
+        arms = yaw_moment_arms(self.steering, rover.positions())
+        arms = [arms[i - 1] for i in self.driven_wheels()]
+        settings = self.driver
+        gains = yaw_rate_gains(rover.chassis.I_zz, rover.wheels[0].wheel_radius, arms, bandwidth=settings.get("yaw_bandwidth", DEFAULT_YAW_BANDWIDTH),
+                               torque_limit=settings.get("torque_limit", DEFAULT_TORQUE_LIMIT))
+        gains = replace(gains, gain=settings.get("yaw_rate_gain", gains.gain),
+                        integral_gain=settings.get("yaw_rate_integral_gain", gains.integral_gain))
+        return YawRateHold(self.yaw_rate, gains, sides, settings.get("heading_gain", DEFAULT_HEADING_GAIN))
+
+    def _path_following(self) -> PathFollowing | None:
+        if self.path is None:
+            return None
+        max_steer = math.radians(self.driver["max_steer_deg"]) if "max_steer_deg" in self.driver else DEFAULT_MAX_STEER
+        return PathFollowing(self.path, self.steering, self.lookahead, max_steer)
 
     def _speed_hold(self, rover: Rover, shares: tuple[Schedule, ...]) -> SpeedHold | None:
         """The speed hold of ``[inputs.speed]``; its integral starts at the steady torque of the
@@ -253,16 +291,44 @@ def _speed_schedule(table: Table) -> Schedule:
     return schedule.scaled(KMH) if key == "values_kmh" else schedule
 
 
-def _driver_settings(table: Table, speed: Schedule | None) -> dict[str, float]:
-    """``[driver]``: the speed hold's bandwidth [rad/s] or gains, and the motor torque limit [N m]."""
+_SPEED_SETTINGS = ("speed_bandwidth", "speed_gain", "speed_integral_gain")
+_YAW_SETTINGS = ("yaw_bandwidth", "yaw_rate_gain", "yaw_rate_integral_gain", "heading_gain")
+
+
+def _driver_settings(table: Table, speed: bool, yaw: bool, path: bool) -> dict[str, float]:
+    """``[driver]``: the speed hold's and the yaw-rate hold's bandwidths [rad/s] or gains, the
+    motor torque limit [N m] and the path follower's largest steering command ``max_steer_deg``."""
     out = {}
-    for key in ("speed_bandwidth", "speed_gain", "speed_integral_gain", "torque_limit"):
-        if table.has(key):
-            if speed is None:
-                raise table.error(key, "a speed-hold setting needs a target speed [inputs.speed]")
-            out[key] = table.number(key, positive=key in ("speed_bandwidth", "torque_limit"), minimum=0.0)
+    for key in (*_SPEED_SETTINGS, *_YAW_SETTINGS, "torque_limit", "max_steer_deg"):
+        if not table.has(key):
+            continue
+        if key in _SPEED_SETTINGS and not speed:
+            raise table.error(key, "a speed-hold setting needs a target speed [inputs.speed]")
+        if key in _YAW_SETTINGS and not yaw:
+            raise table.error(key, "a yaw-rate-hold setting needs a target yaw rate [inputs.yaw_rate] or a skid-steered path")
+        if key == "torque_limit" and not (speed or yaw):
+            raise table.error(key, "the torque limit is the holds': it needs [inputs.speed] or [inputs.yaw_rate]")
+        if key == "max_steer_deg":
+            if not path:
+                raise table.error(key, "the largest steering command is the path follower's: it needs [inputs.path]")
+            out[key] = table.number(key, positive=True, maximum=89.0)
+            continue
+        out[key] = table.number(key, positive=key in ("speed_bandwidth", "yaw_bandwidth", "torque_limit"), minimum=0.0)
     table.done()
     return out
+
+
+def _yaw_rate_schedule(table: Table) -> Schedule:
+    """``[inputs.yaw_rate]``: the target yaw rate, as ``values_deg`` [deg/s] or ``values`` [rad/s]."""
+    if table.has("values") == table.has("values_deg"):
+        raise table.error("values_deg", "expected the target yaw rates as values_deg [deg/s] or as values [rad/s] (one of them)")
+    key = "values_deg" if table.has("values_deg") else "values"
+    schedule = _schedule(table, key)
+    limit = 90.0 if key == "values_deg" else math.radians(90.0)
+    for i, v in enumerate(schedule.values):
+        if abs(v) > limit:
+            raise ScenarioError(table.file, f"{table.key(key)}[{i}]", f"expected a yaw rate within +-{limit:g}, got {v:g}")
+    return schedule.scaled(math.pi / 180.0) if key == "values_deg" else schedule
 
 
 def _soil_si(values: Mapping[str, float]) -> dict[str, float]:
@@ -407,11 +473,23 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     torque = _schedule(torque_table, "values") if torque_table.data.keys() - {"unit"} else Schedule.constant(0.0)
     steer_table = inputs.table("steer")
     steer = _schedule(steer_table, "values_deg", degrees=True) if steer_table.data else Schedule.constant(0.0)
-    if steering == "none" and any(v != 0.0 for v in steer.values):
-        raise steer_table.error("values_deg", "the vehicle has steering = 'none', so the steering input must stay 0")
+    if steering in ("none", *TORQUE_STEERED) and any(v != 0.0 for v in steer.values):
+        how = "turns by the torque difference between its sides" if steering in TORQUE_STEERED else "does not steer"
+        raise steer_table.error("values_deg", f"the vehicle has steering = {steering!r}, which {how}: the steering input must stay 0")
     speed = _speed_schedule(inputs.table("speed")) if inputs.has("speed") else None
+    yaw_rate = _yaw_rate_schedule(inputs.table("yaw_rate")) if inputs.has("yaw_rate") else None
+    path_table = inputs.table("path")
+    followed = read_path(path_table)
     inputs.done()
-    driver = _driver_settings(top.table("driver"), speed)
+    if yaw_rate is not None and steering not in TORQUE_STEERED:
+        raise inputs.error("yaw_rate", f"a yaw-rate target steers by torque: it needs steering = 'skid' or 'point_turn', not {steering!r}")
+    if followed is not None:
+        if steering in ("none", "point_turn"):
+            raise path_table.error("points" if path_table.has("points") else "file", f"a rover with steering = {steering!r} cannot follow a path")
+        if steer_table.data or yaw_rate is not None:
+            raise inputs.error("path", "the path follower steers: give [inputs.path] without [inputs.steer] or [inputs.yaw_rate]")
+    driver = _driver_settings(top.table("driver"), speed is not None, yaw_rate is not None or (followed is not None and steering == "skid"),
+                              followed is not None)
     terrain, terrain_summary = read_terrain(top.table("terrain"), _soil_values)
     if terrain is not None and terrain.soil_regions and any(k.startswith("soil.") for v in per_wheel.values() for k in v):
         raise ScenarioError(file, "wheel", "with a soil map ([[terrain.soil]]) the map gives every wheel its soil; drop the per-wheel soil")
@@ -477,4 +555,5 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
         file, name, description, kind, wheels, duration, step, output_interval, coupling, extrapolation, initial_speed, drive,
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
         record_format=record_format, terrain=terrain, terrain_summary=terrain_summary, speed=speed, driver=driver,
+        yaw_rate=yaw_rate, path=None if followed is None else followed[0], lookahead=DEFAULT_LOOKAHEAD if followed is None else followed[1],
     )

@@ -46,11 +46,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..rover.key_figures import FIGURE_NAMES, PER_WHEEL_FIGURES, is_key_figure
 from .scenario import ScenarioError, read_toml, scenario_from_data
 
 KEY_FIGURES = ("distance_travelled", "final_heading_deg", "peak_yaw_rate_deg_s", "min_wheel_load", "max_wheel_load", "peak_sinkage",
                "peak_slip", "motor_energy", "energy_per_metre", "final_vx", "final_drive_torque", "turning_radius")
-_TOP_KEYS = {"name", "description", "base", "keep_runs", "grid", "monte_carlo"}
+_TOP_KEYS = {"name", "description", "base", "keep_runs", "grid", "monte_carlo", "figures"}
 
 
 @dataclass
@@ -64,6 +65,7 @@ class Study:
     cases: list[dict[str, Any]]  # axis key -> value, one dict per case
     keep_runs: bool = False
     meta: dict[str, Any] = field(default_factory=dict)
+    figures: tuple[str, ...] = KEY_FIGURES  # the key figures tabulated and plotted
 
 
 def _set(data: dict[str, Any], key: str, value: Any) -> None:
@@ -77,12 +79,24 @@ def _set(data: dict[str, Any], key: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
-def _absolute_fmus(data: dict[str, Any], anchor: Path) -> None:
-    """Make the units' FMU paths absolute, so the case file runs from anywhere."""
+def _absolute_files(data: dict[str, Any], anchor: Path) -> None:
+    """Make the files a scenario names (units' FMUs, height maps, a path) absolute, so the case
+    file runs from anywhere."""
+
+    def absolute(name: str) -> str:
+        path = Path(name)
+        return str(path if path.is_absolute() else (anchor / path).resolve())
+
     for unit in data.get("units", {}).values():
         if isinstance(unit, dict) and isinstance(unit.get("fmu"), str) and unit["fmu"] != "default":
-            path = Path(unit["fmu"])
-            unit["fmu"] = str(path if path.is_absolute() else (anchor / path).resolve())
+            unit["fmu"] = absolute(unit["fmu"])
+    maps = data.get("terrain", {}).get("height_map", []) if isinstance(data.get("terrain"), dict) else []
+    for entry in [maps] if isinstance(maps, dict) else maps:
+        if isinstance(entry, dict) and isinstance(entry.get("file"), str):
+            entry["file"] = absolute(entry["file"])
+    path = data.get("inputs", {}).get("path") if isinstance(data.get("inputs"), dict) else None
+    if isinstance(path, dict) and isinstance(path.get("file"), str):
+        path["file"] = absolute(path["file"])
 
 
 def case_id(values: Mapping[str, Any]) -> str:
@@ -95,7 +109,7 @@ def case_data(study: Study, values: Mapping[str, Any]) -> dict[str, Any]:
     for key, value in values.items():
         if key != "draw":  # the Monte Carlo draw number names the case, it sets nothing
             _set(data, key, value)
-    _absolute_fmus(data, study.base_file.parent)
+    _absolute_files(data, study.base_file.parent)
     data["name"] = f"{study.name}_{case_id(values)}"
     return data
 
@@ -138,7 +152,8 @@ def load_study(path: str | Path) -> Study:
             cases.append(values)
     if mc is not None:
         axes.append("draw")
-    study = Study(file, str(data.get("name", file.stem)), str(data.get("description", "")), base_file, base, axes, cases, keep_runs)
+    study = Study(file, str(data.get("name", file.stem)), str(data.get("description", "")), base_file, base, axes, cases, keep_runs,
+                  figures=_figures(file, data.get("figures", list(KEY_FIGURES))))
     study.meta["monte_carlo_axes"] = mc_axes if mc is not None else []
     for values in cases:  # every case must be a valid scenario before anything runs
         try:
@@ -148,6 +163,17 @@ def load_study(path: str | Path) -> Study:
         except ScenarioError as exc:
             raise ScenarioError(file, f"case {json.dumps(values)}", f"{exc.key}: {exc.expected}") from None
     return study
+
+
+def _figures(file: Path, names: Any) -> tuple[str, ...]:
+    """The study's ``figures``: names of :class:`~orchestrator.rover.key_figures.KeyFigures`."""
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise ScenarioError(file, "figures", f"expected a non-empty list of key figure names, got {names!r}")
+    for i, name in enumerate(names):
+        if not is_key_figure(name):
+            raise ScenarioError(file, f"figures[{i}]", f"expected a key figure ({', '.join(FIGURE_NAMES)}, or a per-wheel"
+                                f" {', '.join(n + '<i>' for n in PER_WHEEL_FIGURES)}), got {name!r}")
+    return tuple(names)
 
 
 def _draws(file: Path, mc: Any) -> tuple[list[dict[str, Any]], list[str]]:
@@ -221,7 +247,8 @@ def dump_toml(data: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_case(study_dir: str, case: dict[str, Any], data: dict[str, Any], keep_runs: bool, fmu_dir: str) -> dict[str, Any]:
+def run_case(study_dir: str, case: dict[str, Any], data: dict[str, Any], keep_runs: bool, fmu_dir: str,
+             key_figures: tuple[str, ...] = KEY_FIGURES) -> dict[str, Any]:
     """One case, in a worker: writes its scenario file, runs it, returns its row."""
     from .runner import run_scenario
     from .scenario import load_scenario
@@ -252,7 +279,7 @@ def run_case(study_dir: str, case: dict[str, Any], data: dict[str, Any], keep_ru
         row["motion"] = ""
         figures = {}
     row["wall_time_s"] = wallclock.perf_counter() - t0
-    row.update({k: figures.get(k, math.nan) for k in KEY_FIGURES})
+    row.update({k: figures.get(k, math.nan) for k in key_figures})
     return row
 
 
@@ -278,7 +305,7 @@ def run_study(study: Study, out_dir: str | Path, *, scheduler: str | None = None
     table = out / "study.csv"
     done = _read_done(table)
     todo = [c for c in study.cases if done.get(case_id(c), {}).get("status") != "ok"]
-    columns = ["case", *study.axes, "status", "error", "motion", "wall_time_s", *KEY_FIGURES]
+    columns = ["case", *study.axes, "status", "error", "motion", "wall_time_s", *study.figures]
     rows = [r for r in done.values() if r.get("status") == "ok"]
     log(f"{study.name}: {len(study.cases)} cases, {len(study.cases) - len(todo)} already done, {len(todo)} to run")
     if todo:
@@ -290,7 +317,8 @@ def run_study(study: Study, out_dir: str | Path, *, scheduler: str | None = None
         client = Client(scheduler or cluster)
         try:
             futures = [
-                client.submit(run_case, str(out.resolve()), case, case_data(study, case), study.keep_runs, str(fmu_dir), pure=False)
+                client.submit(run_case, str(out.resolve()), case, case_data(study, case), study.keep_runs, str(fmu_dir), study.figures,
+                              pure=False)
                 for case in todo
             ]
             bar = None
@@ -349,7 +377,7 @@ def plot_study(study: Study, rows: list[dict[str, Any]], out_dir: str | Path) ->
     ok = [r for r in rows if r.get("status") == "ok"]
     axes = [a for a in study.axes if a != "draw"] or ["case"]
     written = [p for p in (plot_configurations(study, rows, out_dir),) if p is not None]
-    for figure in KEY_FIGURES:
+    for figure in study.figures:
         fig, panels = plt.subplots(1, len(axes), figsize=(5 * len(axes), 4), squeeze=False)
         for ax, axis in zip(panels[0], axes):
             xs = [str(r.get(axis)) for r in ok]
@@ -389,9 +417,12 @@ def plot_configurations(study: Study, rows: list[dict[str, Any]], out_dir: str |
     first, rest = grid_axes[0], grid_axes[1:]
     groups = sorted({str(r[first]) for r in ok}, key=_sort_key)
     series = sorted({tuple(str(r[a]) for a in rest) for r in ok}, key=lambda t: tuple(_sort_key(x) for x in t))
-    fig, panels = plt.subplots(2, 4, figsize=(18, 8), squeeze=False)
+    rows_of_panels = -(-len(study.figures) // 4)
+    fig, panels = plt.subplots(rows_of_panels, 4, figsize=(18, 4 * rows_of_panels), squeeze=False)
+    for ax in panels.flat[len(study.figures):]:
+        ax.set_visible(False)
     width = 0.8 / max(len(series), 1)
-    for ax, figure in zip(panels.flat, KEY_FIGURES):
+    for ax, figure in zip(panels.flat, study.figures):
         for k, combo in enumerate(series):
             means = []
             for g in groups:

@@ -71,6 +71,13 @@ def _has(result: RunResult, name: str) -> bool:
     return name in result.signals
 
 
+def wheel_tracks(result: RunResult, positions: Sequence[tuple[float, float]]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Map paths of the wheel contact points, (X_i, Y_i) = (X, Y) + R(yaw)(x_i, y_i)."""
+    X, Y, yaw = result["chassis.X"], result["chassis.Y"], result["chassis.yaw"]
+    c, s = np.cos(yaw), np.sin(yaw)
+    return [(X + c * x - s * y, Y + s * x + c * y) for x, y in positions]
+
+
 def recorded_wheels(result: RunResult) -> int:
     """How many wheels a result records (its ``wheel<i>.Fx`` signals)."""
     return sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))

@@ -11,15 +11,21 @@ import numpy as np
 from ..cosim.results import RunResult
 
 _BLOCK = 1024  # samples folded in at a time
+_SLOWEST_TURN = 1e-4  # [rad/s] the lowest band of |yaw rate| of the turning-radius fit
+_BAND = 1.05  # ratio of a band's upper to its lower |yaw rate|
 
 
 class KeyFigures:
     """Distance travelled [m], final position [m], heading [deg] and speed [m/s], peak yaw
-    rate [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], the energy
-    the motors delivered, the integral of sum(T omega) [J] (trapezoids between samples),
-    that energy per metre travelled [J/m], the final sum of the motor torques [N m] and,
-    once the heading has turned by 30 deg or more, the radius of the least-squares
-    circle through the CoG path [m] (the turning radius of a steady turn).
+    rate [deg/s], min/max wheel load [N], peak sinkage [m], peak |slip| [-], peak and mean
+    |slip angle| [deg] (the mean over wheels and samples), the energy the motors delivered,
+    the integral of sum(T omega) [J] (trapezoids between samples), in all and per wheel,
+    that energy per metre travelled [J/m], the peak |motor torque| [N m] in all and per
+    wheel, the final sum of the motor torques [N m], the r.m.s. and largest |cross-track
+    error| of a followed path [m] and, once the heading has turned by 30 deg or more, the
+    turning radius [m]: the radius of the least-squares circle through the CoG path where
+    the rover turned at 80 % of its peak |yaw rate| or more (the steady part of a turn,
+    whatever straights come before and after).
 
     A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
     """
@@ -33,7 +39,11 @@ class KeyFigures:
         self._distance = 0.0
         self._energy = 0.0
         self._peaks: dict[str, float] = {}
-        self._circle = np.zeros((3, 4))  # normal equations of the least-squares circle through the CoG path
+        self._circles: dict[int, np.ndarray] = {}  # per band of |yaw rate|: normal equations of the circle through the CoG path
+        self._wheel_energy = np.zeros(n_wheels)
+        self._slip_angle_sum = 0.0
+        self._samples = 0
+        self._cross_track_squares = 0.0
         self._first_yaw: float | None = None
 
     def start(self, names: Sequence[str]) -> None:
@@ -43,6 +53,8 @@ class KeyFigures:
         self._columns = {v: [index[f"wheel{i}.{v}"] for i in wheels if f"wheel{i}.{v}" in index] for v in ("wheel_load", "sinkage", "slip")}
         self._power = [(index[f"wheel{i}.torque"], index[f"wheel{i}.omega"]) for i in wheels
                        if f"wheel{i}.torque" in index and f"wheel{i}.omega" in index]
+        self._torque = [index[f"wheel{i}.torque"] for i in wheels if f"wheel{i}.torque" in index]
+        self._slip_angle = [index[f"wheel{i}.slip_angle"] for i in wheels if f"wheel{i}.slip_angle" in index]
 
     def add(self, t: float, row: np.ndarray) -> None:
         self._times.append(t)
@@ -61,14 +73,24 @@ class KeyFigures:
         elif self._first is None:
             self._first = float(t[0])
         ix = self._index
+        fresh = slice(1 if self._last is not None else 0, None)  # the joined sample of a previous block is counted once
         if "chassis.X" in ix and "chassis.Y" in ix:
             x, y = rows[:, ix["chassis.X"]], rows[:, ix["chassis.Y"]]
             self._distance += float(np.sum(np.hypot(np.diff(x), np.diff(y))))
-            # x^2 + y^2 + a x + b y + c = 0 (Kasa's fit); the joined sample of a previous block is counted once
-            fresh = slice(1 if self._last is not None else 0, None)
-            design = np.column_stack([x[fresh], y[fresh], np.ones_like(x[fresh])])
-            self._circle[:, :3] += design.T @ design
-            self._circle[:, 3] -= design.T @ (x[fresh] ** 2 + y[fresh] ** 2)
+            if "chassis.yaw_rate" in ix:
+                self._add_circle(x[fresh], y[fresh], rows[fresh, ix["chassis.yaw_rate"]])
+        self._samples += len(rows[fresh])
+        if self._slip_angle:
+            self._slip_angle_sum += float(np.abs(rows[fresh][:, self._slip_angle]).mean(axis=1).sum())
+            self._peak("slip_angle", float(np.abs(rows[:, self._slip_angle]).max()))
+        if self._torque:
+            torques = np.abs(rows[:, self._torque]).max(axis=0)
+            for i, value in enumerate(torques):
+                self._peak(f"torque{i}", float(value))
+        if "driver.cross_track_error" in ix:
+            error = rows[:, ix["driver.cross_track_error"]]
+            self._cross_track_squares += float(np.sum(error[fresh] ** 2))
+            self._peak("cross_track", float(np.abs(error).max()))
         if "chassis.yaw" in ix and self._first_yaw is None:
             self._first_yaw = float(rows[0, ix["chassis.yaw"]])
         if "chassis.yaw_rate" in ix:
@@ -83,17 +105,35 @@ class KeyFigures:
                                              (f"abs_{name}", np.abs(block).max(), max)):
                     self._peaks[label] = better(self._peaks.get(label, float(value)), float(value))
         if self._power and len(t) > 1:
-            total = np.sum([rows[:, a] * rows[:, b] for a, b in self._power], axis=0)
-            self._energy += float(np.sum(0.5 * (total[1:] + total[:-1]) * np.diff(t)))
+            power = np.array([rows[:, a] * rows[:, b] for a, b in self._power])
+            wheel_energy = np.sum(0.5 * (power[:, 1:] + power[:, :-1]) * np.diff(t), axis=1)
+            self._wheel_energy[: len(wheel_energy)] += wheel_energy
+            self._energy += float(np.sum(0.5 * (power.sum(axis=0)[1:] + power.sum(axis=0)[:-1]) * np.diff(t)))
         self._last = (float(t[-1]), rows[-1].copy())
         self._rows.clear()
         self._times.clear()
 
+    def _peak(self, name: str, value: float) -> None:
+        self._peaks[name] = max(self._peaks.get(name, value), value)
+
+    def _add_circle(self, x: np.ndarray, y: np.ndarray, yaw_rate: np.ndarray) -> None:
+        # x^2 + y^2 + a x + b y + c = 0 (Kasa's fit), summed per band of |yaw rate| 5 % wide
+        bands = np.floor(np.log(np.maximum(np.abs(yaw_rate), _SLOWEST_TURN) / _SLOWEST_TURN) / math.log(_BAND)).astype(int)
+        for band in np.unique(bands):
+            chosen = bands == band
+            design = np.column_stack([x[chosen], y[chosen], np.ones(int(chosen.sum()))])
+            normal = self._circles.setdefault(int(band), np.zeros((3, 4)))
+            normal[:, :3] += design.T @ design
+            normal[:, 3] -= design.T @ (x[chosen] ** 2 + y[chosen] ** 2)
+
     def _turning_radius(self, final_yaw: float) -> float | None:
-        """The radius [m] of the least-squares circle through the CoG path, once the heading has turned 30 deg."""
-        if self._first_yaw is None or abs(final_yaw - self._first_yaw) < math.radians(30.0):
+        """The radius [m] of the least-squares circle through the CoG path where the rover turned at
+        80 % of its peak |yaw rate| or more, once the heading has turned 30 deg."""
+        if self._first_yaw is None or abs(final_yaw - self._first_yaw) < math.radians(30.0) or not self._circles:
             return None
-        return _circle_radius(self._circle)
+        lowest = math.log(0.8 * abs(self._peaks.get("yaw_rate", 0.0)) / _SLOWEST_TURN) / math.log(_BAND)
+        normal = sum((n for band, n in self._circles.items() if band >= lowest), np.zeros((3, 4)))
+        return _circle_radius(normal)
 
     def figures(self) -> dict[str, float]:
         self._fold()
@@ -119,14 +159,39 @@ class KeyFigures:
             figures["peak_sinkage"] = peaks["max_sinkage"]
         if "abs_slip" in peaks:
             figures["peak_slip"] = peaks["abs_slip"]
+        if self._slip_angle and self._samples:
+            figures.update(peak_slip_angle_deg=math.degrees(peaks["slip_angle"]),
+                           mean_slip_angle_deg=math.degrees(self._slip_angle_sum / self._samples))
+        if "cross_track" in peaks and self._samples:
+            figures.update(cross_track_rms=math.sqrt(self._cross_track_squares / self._samples), cross_track_max=peaks["cross_track"])
+        if self._torque:
+            torques = [peaks[f"torque{i}"] for i in range(len(self._torque))]
+            figures["peak_motor_torque"] = max(torques)
+            figures.update({f"peak_torque_wheel{i}": v for i, v in enumerate(torques, start=1)})
         if self._power and figures["duration"] > 0:
             figures["motor_energy"] = self._energy
+            figures.update({f"motor_energy_wheel{i}": float(v) for i, v in enumerate(self._wheel_energy[: len(self._power)], start=1)})
             figures["final_drive_torque"] = float(sum(last[a] for a, _ in self._power))
         if self._columns["slip"]:
             figures["final_peak_slip"] = float(np.abs(last[self._columns["slip"]]).max())
             if self._distance > 0.0:
                 figures["energy_per_metre"] = self._energy / self._distance
         return figures
+
+
+FIGURE_NAMES = ("duration", "distance_travelled", "final_X", "final_Y", "final_heading_deg", "turning_radius", "peak_yaw_rate_deg_s",
+                "final_vx", "min_wheel_load", "max_wheel_load", "peak_sinkage", "peak_slip", "peak_slip_angle_deg", "mean_slip_angle_deg",
+                "cross_track_rms", "cross_track_max", "peak_motor_torque", "motor_energy", "final_drive_torque", "final_peak_slip",
+                "energy_per_metre")
+PER_WHEEL_FIGURES = ("peak_torque_wheel", "motor_energy_wheel")
+
+
+def is_key_figure(name: str) -> bool:
+    """Whether :class:`KeyFigures` can give a figure of this name (per-wheel ones for wheels 1..12)."""
+    if name in FIGURE_NAMES:
+        return True
+    stem = name.rstrip("0123456789")
+    return stem in PER_WHEEL_FIGURES and stem != name and 1 <= int(name[len(stem):]) <= 12
 
 
 STANDSTILL = 0.01  # [m/s] below this the rover counts as standing (the default v_eps)

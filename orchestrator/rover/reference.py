@@ -17,7 +17,9 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from chassis_fmu import dynamics as chassis
-from driver_fmu.speed_hold import drive_torque, hold_torque, integral_rate
+from driver_fmu.holds import drive_torque, hold_torque, integral_rate, yaw_rate_command
+from driver_fmu.path import Pursuit, pursue
+from driver_fmu.steering import wheel_angles
 from terrain_fmu.ground import Ground, GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu import unit as wheel
@@ -45,9 +47,15 @@ class _Model:
         self.terrain = terrain
         self.plane = GroundPlane(self.positions) if terrain is not None else None
         self.hold = inputs.speed_hold
+        self.yaw_hold = inputs.yaw_hold
+        self.path = inputs.path
+        self._near = 0.0  # where the path follower last found the rover: only a search window's centre
         sizes = [wheel.state_size(w) for w in rover.wheels]
         self.offsets = [N_CHASSIS + sum(sizes[:i]) for i in range(len(sizes) + 1)]  # wheel i's states from offsets[i]
-        self.n_states = self.offsets[-1] + (1 if self.hold is not None else 0)
+        # the holds' integrals follow the wheels' states
+        self.speed_index = self.offsets[-1] if self.hold is not None else None
+        self.yaw_index = self.offsets[-1] + (self.hold is not None) if self.yaw_hold is not None else None
+        self.n_states = self.offsets[-1] + (self.hold is not None) + (self.yaw_hold is not None)
         self.outside = asdict(rover.wheels[0].soil)  # the soil map's soil outside its regions
         self._soils: dict[tuple, wheel.WheelUnitParams] = {}
 
@@ -62,19 +70,46 @@ class _Model:
             return None
         return ground(self.terrain, self.plane, cs.X, cs.Y, cs.yaw, self.rover.wheels[0].wheel_radius, self.rover.chassis.gravity)
 
-    def torques(self, t: float, torques: list[float], y: np.ndarray, vx: float) -> list[float]:
-        """The schedules' ``torques`` at ``t`` with the speed hold's share added."""
-        hold = self.hold
-        if hold is None:
+    def pursuit(self, cs: chassis.ChassisState) -> Pursuit | None:
+        follow = self.path
+        if follow is None:
+            return None
+        result = pursue(follow.path, follow.steering, self.positions, follow.lookahead, follow.max_steer, (cs.X, cs.Y, cs.yaw), cs.vx, self._near)
+        self._near = result.progress
+        return result
+
+    def yaw_rate_target(self, t: float, cs: chassis.ChassisState, pursuit: Pursuit | None) -> float:
+        """The yaw-rate hold's target: a skid-steered path's, or the schedule's raised by the heading
+        error to its integral from the start heading (0)."""
+        hold = self.yaw_hold
+        if hold.target is None:
+            return pursuit.yaw_rate
+        return yaw_rate_command(hold.target(t), hold.target.integral(t), cs.yaw, hold.heading_gain)
+
+    def torques(self, t: float, torques: list[float], y: np.ndarray, cs: chassis.ChassisState, pursuit: Pursuit | None) -> list[float]:
+        """The schedules' ``torques`` at ``t`` with the speed hold's share and the yaw-rate hold's side added."""
+        speed, yaw = self.hold, self.yaw_hold
+        if speed is None and yaw is None:
             return torques
-        u = hold_torque(hold.gains, float(y[-1]), hold.target(t), vx)
-        return [drive_torque(T, share(t), u, hold.gains.torque_limit) for T, share in zip(torques, hold.share)]
+        u = 0.0 if speed is None else hold_torque(speed.gains, float(y[self.speed_index]), speed.target(t), cs.vx)
+        w = 0.0 if yaw is None else hold_torque(yaw.gains, float(y[self.yaw_index]), self.yaw_rate_target(t, cs, pursuit), cs.yaw_rate)
+        limit = (speed or yaw).gains.torque_limit
+        shares = [0.0] * len(torques) if speed is None else [share(t) for share in speed.share]
+        sides = [0.0] * len(torques) if yaw is None else [side(t) for side in yaw.side]
+        return [drive_torque(T, share, u, limit, side, w) for T, share, side in zip(torques, shares, sides)]
+
+    def steers(self, steers: list[float], pursuit: Pursuit | None) -> list[float]:
+        """The schedules' steering angles, or the path follower's."""
+        return steers if pursuit is None else wheel_angles(self.path.steering, pursuit.command, self.positions)
 
     def evaluate(self, y: np.ndarray, t: float):
-        """Chassis state, ground, per-wheel (params, state, inputs, outputs) and force resultants."""
+        """Chassis state, ground, per-wheel (params, state, inputs, outputs), force resultants and
+        what the path follower asks for (None without a path)."""
         cs = chassis.ChassisState(*y[:N_CHASSIS].tolist())
         scheduled, steers, terrain_z = self.inputs.at(t)
-        torques = self.torques(t, scheduled, y, cs.vx)
+        pursuit = self.pursuit(cs)
+        torques = self.torques(t, scheduled, y, cs, pursuit)
+        steers = self.steers(steers, pursuit)
         g = self.ground(cs)
         flat = y.tolist()
         units = []
@@ -86,33 +121,36 @@ class _Model:
             u = wheel.WheelInputs(*chassis.hub_kinematics(cs, xi, yi), steers[i], torques[i], tz, g_z)
             units.append((params, ws, u, wheel.outputs(params, ws, u)))
         loads = chassis.wheel_loads(self.positions, [o.Fx for *_, o in units], [o.Fy for *_, o in units], [o.Fz for *_, o in units])
-        return cs, g, units, loads
+        return cs, g, units, loads, pursuit
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        cs, g, units, loads = self.evaluate(y, t)
+        cs, g, units, loads, pursuit = self.evaluate(y, t)
         grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
         dy = list(chassis.derivative(self.rover.chassis, cs, loads, *grades))
         for params, ws, u, out in units:
             dy.extend(wheel.derivative(params, ws, u, out))
         hold = self.hold
         if hold is not None:
-            dy.append(integral_rate(hold.gains, float(y[-1]), hold.target(t), cs.vx))
+            dy.append(integral_rate(hold.gains, float(y[self.speed_index]), hold.target(t), cs.vx))
+        if self.yaw_hold is not None:
+            target = self.yaw_rate_target(t, cs, pursuit)
+            dy.append(integral_rate(self.yaw_hold.gains, float(y[self.yaw_index]), target, cs.yaw_rate))
         return np.array(dy)
 
 
 def _sparsity(model: _Model) -> lil_matrix:
     n = model.n_states
-    speed_hold = model.hold is not None
+    holds = [i for i in (model.speed_index, model.yaw_index) if i is not None]
     pattern = lil_matrix((n, n), dtype=int)
     pattern[:N_CHASSIS, :] = 1
     for i in range(model.rover.n_wheels):
         rows = slice(model.offsets[i], model.offsets[i + 1])
         pattern[rows, :N_CHASSIS] = 1
         pattern[rows, rows] = 1
-        if speed_hold:
-            pattern[rows, n - 1] = 1
-    if speed_hold:
-        pattern[n - 1, :] = 1
+        for h in holds:
+            pattern[rows, h] = 1
+    for h in holds:
+        pattern[h, :] = 1
     return pattern
 
 
@@ -150,7 +188,7 @@ def simulate_reference(
         omega = initial_omega[i] if initial_omega is not None else initial_speed / params.wheel_radius
         y0[model.offsets[i]: model.offsets[i + 1]] = wheel.initial_state(params, omega)[: wheel.state_size(params)]
     if inputs.speed_hold is not None:
-        y0[-1] = inputs.speed_hold.torque0
+        y0[model.speed_index] = inputs.speed_hold.torque0
 
     n_out = int(round(stop_time / output_interval))
     t_out = np.array([k * output_interval for k in range(n_out + 1)])
@@ -191,9 +229,13 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
             names += [f"wheel{i}.terrain_z", f"wheel{i}.rim_height"]
     if model.terrain is not None:
         names += ["terrain.grade_pitch", "terrain.grade_roll", "terrain.ground_z"]
+    if model.path is not None:
+        names += ["driver.cross_track_error", "driver.heading_error", "driver.path_progress"]
+    if model.yaw_hold is not None:
+        names += ["driver.yaw_rate_target"]
     table = np.empty((len(t_out), len(names)))
     for k, (t, y) in enumerate(zip(t_out, states)):
-        cs, g, units, loads = model.evaluate(y, float(t))
+        cs, g, units, loads, pursuit = model.evaluate(y, float(t))
         ax, ay = chassis.accelerations(rover.chassis, loads)
         row = [*cs, ax, ay, chassis.sideslip(cs)]
         for i, (_params, _ws, u, out) in enumerate(units):
@@ -202,6 +244,10 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
                 row += [g.terrain_z[i], g.rim_height[i]]
         if g is not None:
             row += [g.grade_pitch, g.grade_roll, g.ground_z]
+        if pursuit is not None:
+            row += [pursuit.cross_track, pursuit.heading_error, pursuit.progress]
+        if model.yaw_hold is not None:
+            row += [model.yaw_rate_target(float(t), cs, pursuit)]
         table[k] = row
     return RunResult(t_out, {name: table[:, j].copy() for j, name in enumerate(names)}, {"solver": "reference"})
 

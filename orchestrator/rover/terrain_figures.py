@@ -17,7 +17,7 @@ from matplotlib.colors import LightSource
 from terrain_fmu.surface import Terrain
 
 from ..cosim.results import RunResult
-from .figures import DEG, _save
+from .figures import DEG, _save, wheel_tracks
 
 RELIEF_POINTS = 300  # grid nodes along the longer side of the relief
 MARGIN = 5.0  # [m] around the path
@@ -32,13 +32,6 @@ def height_grid(terrain: Terrain, x_range: tuple[float, float], y_range: tuple[f
     ys = np.arange(y0, y1 + 0.5 * step, step)
     heights = np.array([[terrain.height(float(x), float(y)) for x in xs] for y in ys])
     return xs, ys, heights
-
-
-def wheel_tracks(result: RunResult, positions: Sequence[tuple[float, float]]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Map paths of the wheel contact points, (X_i, Y_i) = (X, Y) + R(yaw)(x_i, y_i)."""
-    X, Y, yaw = result["chassis.X"], result["chassis.Y"], result["chassis.yaw"]
-    c, s = np.cos(yaw), np.sin(yaw)
-    return [(X + c * x - s * y, Y + s * x + c * y) for x, y in positions]
 
 
 def _extent(result: RunResult, positions: Sequence[tuple[float, float]]) -> tuple[tuple[float, float], tuple[float, float]]:

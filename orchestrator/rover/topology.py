@@ -7,8 +7,10 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
 - wheel i's ``Fx``, ``Fy``, ``Fz`` feed the chassis' ``wheel<i>.F*``;
 - the driver unit's ``wheel<i>.torque`` and ``wheel<i>.steer`` feed wheel
   i's ``torque`` and ``steer`` (its schedules are its ``schedule`` parameter);
-  with a speed hold, its ``wheel<i>.drive_torque`` feeds ``torque`` instead
-  and the chassis' ``vx`` feeds its ``vx``;
+  with a speed or yaw-rate hold, its ``wheel<i>.drive_torque`` feeds
+  ``torque`` instead, and with a path its ``wheel<i>.drive_steer`` feeds
+  ``steer``; the chassis outputs its closed loops read (``vx``,
+  ``yaw_rate``, ``X``, ``Y``, ``yaw``) feed its inputs of those names;
 - on a terrain, the chassis' ``X``, ``Y``, ``yaw`` feed the terrain unit,
   whose ``wheel<i>.terrain_z`` and ``wheel<i>.ground_gravity`` (and with a
   soil map ``wheel<i>.ground.<soil name>``) feed wheel i and whose
@@ -29,8 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS
-from driver_fmu.ports import SPEED_HOLD_PARAMETERS
-from driver_fmu.schedule import encode_schedules
+from driver_fmu.ports import PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
+from driver_fmu.schedule import PathProgram, encode_schedules
 from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
 
@@ -153,10 +155,10 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
 
 
 def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False, soil_map: bool = False,
-                       speed_hold: bool = False) -> list[tuple[str, str, bool]]:
+                       closed_loop: Sequence[str] = (), path: bool = False) -> list[tuple[str, str, bool]]:
     """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
     optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``: with its soil map;
-    ``speed_hold``: the driver holds the speed."""
+    ``closed_loop``: the chassis signals the driver's holds and path follower read, ``path``: it follows a path."""
     contract = contract_ports(name)
     if name == CHASSIS:
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
@@ -165,7 +167,14 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
         return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
     if name == DRIVER:
         wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
-        return wanted + [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)] + [("vx", "input", True)] if speed_hold else wanted
+        if set(closed_loop) - {"X", "Y", "yaw"}:
+            wanted += [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)]
+        if path:
+            wanted += [(f"wheel{i}.drive_steer", "output", True) for i in range(1, n + 1)]
+        diagnostics_wanted = [*(["cross_track_error", "heading_error", "path_progress"] if path else []),
+                              *(["yaw_rate_target"] if "yaw_rate" in closed_loop else [])]
+        wanted += [(p, "output", False) for p in diagnostics_wanted]
+        return wanted + [(c, "input", True) for c in closed_loop]
     if name == TERRAIN:
         wanted = [(p, "input", True) for p in POSE]
         wanted += [(f"wheel{i}.{p}", "output", True) for i in range(1, n + 1) for p in GROUND_INPUTS]
@@ -191,18 +200,28 @@ def wheel_capacity(name: str, unit_spec, fmu: FmuFile) -> int:
     return n
 
 
-def _driver_parameters(unit_spec, fmu: FmuFile, inputs: DriveInputs, problems: list[str]) -> dict[str, object]:
-    hold = inputs.speed_hold
-    if hold is None:
-        return {unit_spec.mapping("schedule").variable: encode_schedules(inputs.torque, inputs.steer)}
-    values: dict[str, object] = {unit_spec.mapping("schedule").variable: encode_schedules(
-        inputs.torque, inputs.steer, speed=hold.target, hold=hold.share)}
-    for name, value in zip(SPEED_HOLD_PARAMETERS, (hold.gains.gain, hold.gains.integral_gain, hold.gains.torque_limit, hold.torque0)):
+def _driver_parameters(spec: SystemSpec, unit_spec, fmu: FmuFile, inputs: DriveInputs, problems: list[str]) -> dict[str, object]:
+    speed, yaw, follow = inputs.speed_hold, inputs.yaw_hold, inputs.path
+    path = None if follow is None else PathProgram(follow.path, follow.steering, tuple(spec.rover.positions()))
+    schedule = encode_schedules(inputs.torque, inputs.steer, speed=None if speed is None else speed.target,
+                                hold=() if speed is None else speed.share, yaw_rate=None if yaw is None else yaw.target,
+                                side=() if yaw is None else yaw.side, path=path)
+    values: dict[str, object] = {"schedule": schedule}
+    if speed is not None:
+        values.update(zip(SPEED_HOLD_PARAMETERS, (speed.gains.gain, speed.gains.integral_gain, speed.gains.torque_limit, speed.torque0)))
+    if yaw is not None:
+        values.update(zip(YAW_HOLD_PARAMETERS, (yaw.gains.gain, yaw.gains.integral_gain, yaw.heading_gain)))
+        values.setdefault("torque_limit", yaw.gains.torque_limit)
+    if follow is not None:
+        values.update(zip(PATH_PARAMETERS, (follow.lookahead, follow.max_steer)))
+    out: dict[str, object] = {}
+    for name, value in values.items():
         variable = unit_spec.mapping(name).variable
         if variable not in fmu.variables:
-            problems.append(f"{DRIVER} ({fmu.path.name}): no parameter {variable!r}: the driver unit cannot hold a speed")
-        values[variable] = value
-    return values
+            problems.append(f"{DRIVER} ({fmu.path.name}): no parameter {variable!r}: the driver unit cannot"
+                            f" {'play the schedules' if name == 'schedule' else 'close the loops the inputs ask for'}")
+        out[variable] = value
+    return out
 
 
 def rover_system(spec: SystemSpec, inputs: DriveInputs, *, record_diagnostics: bool = True) -> RoverSystem:
@@ -246,7 +265,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 continue
         found: dict[str, Port] = {}
         ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
-                                          soil_map=spec.soil_map, speed_hold=inputs.speed_hold is not None)
+                                          soil_map=spec.soil_map, closed_loop=inputs.closed_loop, path=inputs.path is not None)
         for port_name, causality, required in ports_wanted:
             mapping = unit_spec.mapping(port_name)
             if not required and mapping.variable not in fmu.variables:
@@ -266,7 +285,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 found[contract_name] = port
                 parameters[var.name] = port.raw(value) if var.is_real else value
         if name == DRIVER:
-            parameters.update(_driver_parameters(unit_spec, fmu, inputs, problems))
+            parameters.update(_driver_parameters(spec, unit_spec, fmu, inputs, problems))
         if name.startswith("wheel") and spec.terrain is None and unit_spec.mapping("terrain_z").variable in fmu.variables:
             terrain = inputs.terrain_z[int(name[5:]) - 1]
             if len(set(terrain.values)) > 1:
@@ -290,6 +309,8 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                if p.variable.causality == "output" and not p.contract.startswith("wheel")]
     bounds = [Bound(CHASSIS, chassis[f"wheel{i}.{h}"].variable.name, HUB_POSITION_BOUND if h == "hub_z" else HUB_SPEED_BOUND)
               for i in range(1, spec.n_wheels + 1) for h in HUB_OUTPUTS]
+    driver_sources = ("drive_torque" if "wheel1.drive_torque" in ports[DRIVER] else "torque",
+                      "drive_steer" if inputs.path is not None else "steer")
     for i in range(1, spec.n_wheels + 1):
         name = f"wheel{i}"
         wheel = ports[name]
@@ -298,8 +319,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         for force in FORCES:
             connections.append(_connect(name, wheel[force], CHASSIS, chassis[f"{name}.{force}"]))
             bounds.append(Bound(name, wheel[force].variable.name, FORCE_BOUND))
-        for s in DRIVER_SIGNALS:
-            source = "drive_torque" if s == "torque" and inputs.speed_hold is not None else s
+        for s, source in zip(DRIVER_SIGNALS, driver_sources):
             connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
         if spec.terrain is not None:
             terrain = ports[TERRAIN]
@@ -315,8 +335,9 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         connections += [_connect(CHASSIS, chassis[p], TERRAIN, terrain[p], predictor="hold") for p in POSE]
         connections += [_connect(TERRAIN, terrain[g], CHASSIS, chassis[g]) for g in GRADE_INPUTS]
         signals += [_signal(f"terrain.{p}", TERRAIN, terrain[p]) for p in (*GRADE_INPUTS, "ground_z") if p in terrain]
-    if inputs.speed_hold is not None:
-        # the driver extrapolates the speed to mid-step itself (driver_fmu.fmu)
-        connections.append(_connect(CHASSIS, chassis["vx"], DRIVER, ports[DRIVER]["vx"], predictor="hold"))
+    # the driver extrapolates the rates to mid-step itself, and its continuous outputs are
+    # predicted over the step where they are used (driver_fmu.fmu)
+    connections += [_connect(CHASSIS, chassis[c], DRIVER, ports[DRIVER][c], predictor="hold") for c in inputs.closed_loop]
+    signals += [_signal(f"driver.{p}", DRIVER, ports[DRIVER][p]) for p in PATH_OUTPUTS if p in ports[DRIVER]]
     files = {f.path.resolve(): f for f in fmus.values()}
     return RoverSystem(System(units, connections, signals, bounds), files, ports, skipped)
