@@ -5,7 +5,8 @@ nothing of scenario files replays a maneuver's torque and steering inputs.
 The closed loops act on the inputs set at t:
 
 - with a target speed, ``wheel<i>.drive_torque`` adds each wheel's share of
-  the speed hold's torque (SPEC §8), the PI controller at ``vx``;
+  the speed hold's torque (SPEC §8), the PI controller at ``vx`` (crab
+  steering: at the speed along the wheels, from ``vx`` and ``vy``);
 - with a target yaw rate (or a skid-steered path), it adds each wheel's side
   of the yaw-rate hold's torque, the PI controller at ``yaw_rate``; a
   scheduled rate's target is raised by the heading error to the rate's
@@ -26,7 +27,7 @@ from typing import Any
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .holds import PIGains, advance_integral, drive_torque, hold_torque, yaw_rate_command
+from .holds import PIGains, advance_integral, drive_torque, hold_torque, speed_along, yaw_rate_command
 from .path import Pursuit, pursue
 from .ports import MAX_WHEELS, PATH_PARAMETERS, PORTS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from .schedule import DriverProgram, decode_schedules
@@ -76,8 +77,8 @@ class DriverSchedule(PortSlave):
         self._values: dict[str, Any] = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._program: DriverProgram | None = None
         self._time = 0.0
-        self._speed = _Hold()
-        self._yaw = _Hold()
+        self._speed_hold = _Hold()
+        self._yaw_hold = _Hold()
         self._progress = 0.0  # [m] along the path, at the communication point before
         self._start: tuple[float, float] | None = None  # (time, heading) of the first step
         self._gains_cache: dict[str, PIGains] = {}
@@ -151,6 +152,11 @@ class DriverSchedule(PortSlave):
         commanded = heading0 + program.yaw_rate.integral(self._time) - program.yaw_rate.integral(t0)
         return yaw_rate_command(program.yaw_rate.at_communication_point(self._time), commanded, v["yaw"], v["heading_gain"])
 
+    def _held_speed(self) -> float:
+        """The speed the speed hold holds [m/s]."""
+        v = self._values
+        return speed_along(v["vx"], v["vy"], self._drive_steer(0)) if self.program.speed_along_wheels else v["vx"]
+
     def _steer(self, wheel: int) -> float:
         program = self.program
         return program.steer[wheel].at_communication_point(self._time) if wheel < len(program.steer) else 0.0
@@ -174,9 +180,9 @@ class DriverSchedule(PortSlave):
         if share == 0.0 and side == 0.0:
             return torque
         v = self._values
-        speed_hold = 0.0 if share == 0.0 else self._speed.torque(
-            self._gains("speed"), v["hold_torque0"], t, program.speed.at_communication_point(t), v["vx"])
-        yaw_hold = 0.0 if side == 0.0 else self._yaw.torque(self._gains("yaw"), 0.0, t, self._yaw_rate_target(), v["yaw_rate"])
+        speed_hold = 0.0 if share == 0.0 else self._speed_hold.torque(
+            self._gains("speed"), v["hold_torque0"], t, program.speed.at_communication_point(t), self._held_speed())
+        yaw_hold = 0.0 if side == 0.0 else self._yaw_hold.torque(self._gains("yaw"), 0.0, t, self._yaw_rate_target(), v["yaw_rate"])
         return drive_torque(torque, share, speed_hold, v["torque_limit"], side, yaw_hold)
 
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
@@ -189,20 +195,21 @@ class DriverSchedule(PortSlave):
             self._start = (current_time, v["yaw"])
         if program.speed is not None:
             target = program.speed.at_communication_point(current_time)
-            self._speed.advance(self._gains("speed"), v["hold_torque0"], target, v["vx"], step_size)
+            self._speed_hold.advance(self._gains("speed"), v["hold_torque0"], target, self._held_speed(), step_size)
         if program.yaw_hold:
-            self._yaw.advance(self._gains("yaw"), 0.0, self._yaw_rate_target(), v["yaw_rate"], step_size)
+            self._yaw_hold.advance(self._gains("yaw"), 0.0, self._yaw_rate_target(), v["yaw_rate"], step_size)
         if program.path is not None:
             self._progress = self._pursuit()[0].progress
         self._time = current_time + step_size
         return True
 
     def internal_state(self) -> dict[str, Any]:
-        return {"time": self._time, "speed": self._speed.state(), "yaw": self._yaw.state(), "progress": self._progress, "start": self._start}
+        return {"time": self._time, "speed": self._speed_hold.state(), "yaw": self._yaw_hold.state(), "progress": self._progress,
+                "start": self._start}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._time = values["time"]
-        self._speed.restore(tuple(values["speed"]))
-        self._yaw.restore(tuple(values["yaw"]))
+        self._speed_hold.restore(tuple(values["speed"]))
+        self._yaw_hold.restore(tuple(values["yaw"]))
         self._progress = values["progress"]
         self._start = None if values["start"] is None else tuple(values["start"])

@@ -65,6 +65,12 @@ def yaw_rate_command(scheduled: float, commanded_heading: float, heading: float,
     return scheduled + heading_gain * error
 
 
+def speed_along(vx: float, vy: float, angle: float) -> float:
+    """The chassis velocity's component [m/s] along a wheel heading ``angle`` [rad] from the body
+    x axis: the speed a crab-steered rover holds, its wheels all at that angle."""
+    return vx * math.cos(angle) + vy * math.sin(angle)
+
+
 def limited(torque: float, limit: float) -> float:
     return min(max(torque, -limit), limit)
 

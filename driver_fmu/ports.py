@@ -29,7 +29,7 @@ PATH_OUTPUTS = {
     "path_progress": ("m", "Arc length along the path of the follower's reference point (0 without a path)"),
     "yaw_rate_target": ("rad/s", "Target of the yaw-rate hold: the schedule's, or a skid-steered path's (0 without a yaw-rate hold)"),
 }
-_CLOSED_LOOP = ("vx", "yaw_rate", *POSE_INPUTS)
+_CLOSED_LOOP = ("vx", "vy", "yaw_rate", *POSE_INPUTS)
 
 PORTS: list[Port] = [
     *(
@@ -52,6 +52,7 @@ PORTS: list[Port] = [
     ),
     *(Port(name, "output", unit, desc, depends_on=_CLOSED_LOOP) for name, (unit, desc) in PATH_OUTPUTS.items()),
     Port("vx", "input", "m/s", "Chassis longitudinal speed, for the speed hold", 0.0),
+    Port("vy", "input", "m/s", "Chassis lateral speed, for the speed hold of a crab-steered rover", 0.0),
     Port("yaw_rate", "input", "rad/s", "Chassis yaw rate, for the yaw-rate hold", 0.0),
     Port("X", "input", "m", "Chassis CoG position X, for the path follower", 0.0),
     Port("Y", "input", "m", "Chassis CoG position Y, for the path follower", 0.0),

@@ -108,6 +108,7 @@ class DriverProgram:
     yaw_rate: Schedule | None = None
     side: tuple[Schedule, ...] = ()
     path: PathProgram | None = None
+    speed_along_wheels: bool = False  # hold the speed along wheel 1's heading (crab steering), not v_x
 
     @property
     def yaw_hold(self) -> bool:
@@ -116,11 +117,12 @@ class DriverProgram:
 
 def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule], *, speed: Schedule | None = None,
                      hold: Sequence[Schedule] = (), yaw_rate: Schedule | None = None, side: Sequence[Schedule] = (),
-                     path: PathProgram | None = None) -> str:
+                     path: PathProgram | None = None, speed_along_wheels: bool = False) -> str:
     """The per-wheel torque [N m] and steering [rad] schedules as one JSON text; with
     ``speed``, the speed-hold target [m/s] and each wheel's share ``hold`` of its torque;
-    with ``yaw_rate`` [rad/s] or a skid-steered ``path``, each wheel's ``side``."""
-    program = DriverProgram(tuple(torque), tuple(steer), speed, tuple(hold), yaw_rate, tuple(side), path)
+    with ``yaw_rate`` [rad/s] or a skid-steered ``path``, each wheel's ``side``;
+    ``speed_along_wheels``: the speed held is along wheel 1's heading."""
+    program = DriverProgram(tuple(torque), tuple(steer), speed, tuple(hold), yaw_rate, tuple(side), path, speed_along_wheels)
     if len(torque) != len(steer) or (hold and len(hold) != len(torque)) or (side and len(side) != len(torque)):
         raise ValueError("torque, steer (and hold, side) need one schedule per wheel each")
     if program.yaw_hold and not side:
@@ -136,6 +138,8 @@ def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule], *, s
     data: dict = {"wheels": wheels}
     if speed is not None:
         data["speed"] = speed.as_dict()
+        if speed_along_wheels:
+            data["speed_along_wheels"] = True
     if yaw_rate is not None:
         data["yaw_rate"] = yaw_rate.as_dict()
     if path is not None:
@@ -159,5 +163,5 @@ def decode_schedules(text: str) -> DriverProgram:
     yaw_rate = Schedule.from_dict(data["yaw_rate"]) if "yaw_rate" in data else None
     side = tuple(Schedule.from_dict(w["side"]) if "side" in w else Schedule.constant(0.0) for w in wheels)
     program = DriverProgram(tuple(Schedule.from_dict(w["torque"]) for w in wheels), tuple(Schedule.from_dict(w["steer"]) for w in wheels),
-                            speed, hold, yaw_rate, (), path)
+                            speed, hold, yaw_rate, (), path, bool(data.get("speed_along_wheels", False)))
     return replace(program, side=side) if program.yaw_hold else program

@@ -75,13 +75,17 @@ def test_closed_loop_driver_against_the_reference(name, steering, fmu_dir, tmp_p
     _, ref = _run(name, tmp_path / "reference", fmu_dir, reference=True, steering=steering)
     _, co = _run(name, tmp_path / "cosim", fmu_dir, steering=steering)
     errors = {}
-    for signal in ("chassis.X", "chassis.Y", "chassis.yaw", "chassis.vx"):
+    for signal in ("chassis.X", "chassis.Y", "chassis.yaw"):
         expected = ref[signal]
         if np.ptp(expected) < 1e-3:
             continue  # a signal that does not move has no range to measure against
         got = np.interp(ref.time, co.time, co[signal])
         errors[signal] = 100.0 * float(np.max(np.abs(got - expected)) / np.ptp(expected))
     assert max(errors.values()) < 0.1, errors
+    # the speed hold keeps v_x within a range of 0.02 m/s: measured against the speed itself
+    assert float(np.max(np.abs(np.interp(ref.time, co.time, co["chassis.vx"]) - ref["chassis.vx"]))) < 2e-4
+    steer = np.interp(ref.time, co.time, co["wheel1.steer"]) - ref["wheel1.steer"]
+    assert float(np.max(np.abs(steer))) < 1e-3  # [rad]
 
 
 BAD_DRIVER = [

@@ -42,6 +42,7 @@ TORQUE_UNITS = ("T_min", "N.m")
 RECORD_FORMATS = ("csv", "parquet")
 SLIP_MODELS = ("steady", "transient")
 KMH = 1.0 / 3.6
+CRAB_MAX_STEER_DEG = 89.0  # the path follower's largest command for crab steering
 
 _CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "x_front", "x_rear",
                  "half_track_left", "half_track_right", "roll_arm", "pitch_arm", "gravity"}
@@ -204,7 +205,9 @@ class Scenario:
     def _path_following(self) -> PathFollowing | None:
         if self.path is None:
             return None
-        max_steer = math.radians(self.driver["max_steer_deg"]) if "max_steer_deg" in self.driver else DEFAULT_MAX_STEER
+        # a crab-steered rover's wheels point where it goes: up to square to its heading
+        default = math.radians(CRAB_MAX_STEER_DEG) if self.steering == "crab" else DEFAULT_MAX_STEER
+        max_steer = math.radians(self.driver["max_steer_deg"]) if "max_steer_deg" in self.driver else default
         return PathFollowing(self.path, self.steering, self.lookahead, max_steer)
 
     def _speed_hold(self, rover: Rover, shares: tuple[Schedule, ...]) -> SpeedHold | None:
@@ -225,7 +228,7 @@ class Scenario:
             torque0 = climb_torque(rover, grade, driven=driven) * math.copysign(1.0, self.initial_speed)
         else:
             torque0 = holding_torque(rover, grade, driven=driven)
-        return SpeedHold(self.speed, gains, shares, min(max(torque0, -gains.torque_limit), gains.torque_limit))
+        return SpeedHold(self.speed, gains, shares, min(max(torque0, -gains.torque_limit), gains.torque_limit), self.steering == "crab")
 
     def parameter_events(self) -> list[ParameterChange]:
         return [ParameterChange(ev["time"], ev["unit_name"], ev["parameter"], ev["value"]) for ev in self.events if "parameter" in ev]

@@ -20,12 +20,14 @@ from driver_fmu.schedule import Schedule
 @dataclass(frozen=True)
 class SpeedHold:
     """Hold the chassis speed at ``target`` [m/s]: each wheel adds ``share[i]`` times the
-    PI torque (0: not held, e.g. a failed motor); the integral starts at ``torque0`` [N m]."""
+    PI torque (0: not held, e.g. a failed motor); the integral starts at ``torque0`` [N m].
+    ``along_wheels``: the speed along wheel 1's heading (crab steering), else v_x."""
 
     target: Schedule
     gains: PIGains
     share: tuple[Schedule, ...]
     torque0: float = 0.0
+    along_wheels: bool = False
 
 
 @dataclass(frozen=True)
@@ -83,7 +85,7 @@ class DriveInputs:
         """The chassis outputs the driver's closed loops read (names of SPEC §5)."""
         names = []
         if self.speed_hold is not None:
-            names.append("vx")
+            names += ["vx", "vy"] if self.speed_hold.along_wheels else ["vx"]
         if self.yaw_hold is not None:
             names += ["yaw_rate", "yaw"] if self.yaw_hold.target is not None else ["yaw_rate"]
         if self.path is not None:

@@ -24,8 +24,9 @@ class KeyFigures:
     wheel, the final sum of the motor torques [N m], the r.m.s. and largest |cross-track
     error| of a followed path [m] and, once the heading has turned by 30 deg or more, the
     turning radius [m]: the radius of the least-squares circle through the CoG path where
-    the rover turned at 80 % of its peak |yaw rate| or more (the steady part of a turn,
-    whatever straights come before and after).
+    the rover turned at its most frequent |yaw rate| (within 10 %; turning samples only,
+    those above a tenth of the peak): the steady part of a turn, whatever straights,
+    entries and overshoots come before and after.
 
     A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
     """
@@ -128,11 +129,15 @@ class KeyFigures:
 
     def _turning_radius(self, final_yaw: float) -> float | None:
         """The radius [m] of the least-squares circle through the CoG path where the rover turned at
-        80 % of its peak |yaw rate| or more, once the heading has turned 30 deg."""
+        its most frequent |yaw rate| (within 10 %), once the heading has turned 30 deg."""
         if self._first_yaw is None or abs(final_yaw - self._first_yaw) < math.radians(30.0) or not self._circles:
             return None
-        lowest = math.log(0.8 * abs(self._peaks.get("yaw_rate", 0.0)) / _SLOWEST_TURN) / math.log(_BAND)
-        normal = sum((n for band, n in self._circles.items() if band >= lowest), np.zeros((3, 4)))
+        lowest = math.log(0.1 * abs(self._peaks.get("yaw_rate", 0.0)) / _SLOWEST_TURN) / math.log(_BAND)
+        turning = {band: n for band, n in self._circles.items() if band >= lowest}
+        if not turning:
+            return None
+        mode = max(turning, key=lambda band: turning[band][2, 2])  # the sample count is the normal matrix' last diagonal term
+        normal = sum((n for band, n in turning.items() if abs(band - mode) <= 2), np.zeros((3, 4)))
         return _circle_radius(normal)
 
     def figures(self) -> dict[str, float]:

@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from chassis_fmu import dynamics as chassis
-from driver_fmu.holds import drive_torque, hold_torque, integral_rate, yaw_rate_command
+from driver_fmu.holds import drive_torque, hold_torque, integral_rate, speed_along, yaw_rate_command
 from driver_fmu.path import Pursuit, pursue
 from driver_fmu.steering import wheel_angles
 from terrain_fmu.ground import Ground, GroundPlane, ground
@@ -70,6 +70,10 @@ class _Model:
             return None
         return ground(self.terrain, self.plane, cs.X, cs.Y, cs.yaw, self.rover.wheels[0].wheel_radius, self.rover.chassis.gravity)
 
+    def rewind(self) -> None:
+        """Search the path from its start again (before sampling a solution from its first instant)."""
+        self._near = 0.0
+
     def pursuit(self, cs: chassis.ChassisState) -> Pursuit | None:
         follow = self.path
         if follow is None:
@@ -86,12 +90,17 @@ class _Model:
             return pursuit.yaw_rate
         return yaw_rate_command(hold.target(t), hold.target.integral(t), cs.yaw, hold.heading_gain)
 
-    def torques(self, t: float, torques: list[float], y: np.ndarray, cs: chassis.ChassisState, pursuit: Pursuit | None) -> list[float]:
+    def held_speed(self, cs: chassis.ChassisState, steers: list[float]) -> float:
+        """The speed the speed hold holds [m/s]: v_x, or along wheel 1's heading."""
+        return speed_along(cs.vx, cs.vy, steers[0]) if self.hold.along_wheels else cs.vx
+
+    def torques(self, t: float, torques: list[float], y: np.ndarray, cs: chassis.ChassisState, pursuit: Pursuit | None,
+                steers: list[float]) -> list[float]:
         """The schedules' ``torques`` at ``t`` with the speed hold's share and the yaw-rate hold's side added."""
         speed, yaw = self.hold, self.yaw_hold
         if speed is None and yaw is None:
             return torques
-        u = 0.0 if speed is None else hold_torque(speed.gains, float(y[self.speed_index]), speed.target(t), cs.vx)
+        u = 0.0 if speed is None else hold_torque(speed.gains, float(y[self.speed_index]), speed.target(t), self.held_speed(cs, steers))
         w = 0.0 if yaw is None else hold_torque(yaw.gains, float(y[self.yaw_index]), self.yaw_rate_target(t, cs, pursuit), cs.yaw_rate)
         limit = (speed or yaw).gains.torque_limit
         shares = [0.0] * len(torques) if speed is None else [share(t) for share in speed.share]
@@ -108,8 +117,8 @@ class _Model:
         cs = chassis.ChassisState(*y[:N_CHASSIS].tolist())
         scheduled, steers, terrain_z = self.inputs.at(t)
         pursuit = self.pursuit(cs)
-        torques = self.torques(t, scheduled, y, cs, pursuit)
         steers = self.steers(steers, pursuit)
+        torques = self.torques(t, scheduled, y, cs, pursuit, steers)
         g = self.ground(cs)
         flat = y.tolist()
         units = []
@@ -131,7 +140,7 @@ class _Model:
             dy.extend(wheel.derivative(params, ws, u, out))
         hold = self.hold
         if hold is not None:
-            dy.append(integral_rate(hold.gains, float(y[self.speed_index]), hold.target(t), cs.vx))
+            dy.append(integral_rate(hold.gains, float(y[self.speed_index]), hold.target(t), self.held_speed(cs, [u.steer for _, _, u, _ in units])))
         if self.yaw_hold is not None:
             target = self.yaw_rate_target(t, cs, pursuit)
             dy.append(integral_rate(self.yaw_hold.gains, float(y[self.yaw_index]), target, cs.yaw_rate))
@@ -234,6 +243,7 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
     if model.yaw_hold is not None:
         names += ["driver.yaw_rate_target"]
     table = np.empty((len(t_out), len(names)))
+    model.rewind()
     for k, (t, y) in enumerate(zip(t_out, states)):
         cs, g, units, loads, pursuit = model.evaluate(y, float(t))
         ax, ay = chassis.accelerations(rover.chassis, loads)

@@ -167,7 +167,7 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
         return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
     if name == DRIVER:
         wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
-        if set(closed_loop) - {"X", "Y", "yaw"}:
+        if set(closed_loop) - {"X", "Y", "yaw"}:  # a hold
             wanted += [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)]
         if path:
             wanted += [(f"wheel{i}.drive_steer", "output", True) for i in range(1, n + 1)]
@@ -205,7 +205,8 @@ def _driver_parameters(spec: SystemSpec, unit_spec, fmu: FmuFile, inputs: DriveI
     path = None if follow is None else PathProgram(follow.path, follow.steering, tuple(spec.rover.positions()))
     schedule = encode_schedules(inputs.torque, inputs.steer, speed=None if speed is None else speed.target,
                                 hold=() if speed is None else speed.share, yaw_rate=None if yaw is None else yaw.target,
-                                side=() if yaw is None else yaw.side, path=path)
+                                side=() if yaw is None else yaw.side, path=path,
+                                speed_along_wheels=speed is not None and speed.along_wheels)
     values: dict[str, object] = {"schedule": schedule}
     if speed is not None:
         values.update(zip(SPEED_HOLD_PARAMETERS, (speed.gains.gain, speed.gains.integral_gain, speed.gains.torque_limit, speed.torque0)))
