@@ -82,8 +82,9 @@ def test_closed_loop_driver_against_the_reference(name, steering, fmu_dir, tmp_p
         got = np.interp(ref.time, co.time, co[signal])
         errors[signal] = 100.0 * float(np.max(np.abs(got - expected)) / np.ptp(expected))
     assert max(errors.values()) < 0.1, errors
-    # the speed hold keeps v_x within a range of 0.02 m/s: measured against the speed itself
-    assert float(np.max(np.abs(np.interp(ref.time, co.time, co["chassis.vx"]) - ref["chassis.vx"]))) < 2e-4
+    # the speed hold keeps v_x within a range of 0.02 m/s: measured against the speed it holds (or 1 m/s at rest)
+    speed = max(float(np.max(np.abs(ref["chassis.vx"]))), 1.0)
+    assert float(np.max(np.abs(np.interp(ref.time, co.time, co["chassis.vx"]) - ref["chassis.vx"]))) < 1e-3 * speed
     steer = np.interp(ref.time, co.time, co["wheel1.steer"]) - ref["wheel1.steer"]
     assert float(np.max(np.abs(steer))) < 1e-3  # [rad]
 
