@@ -58,7 +58,7 @@ SCENARIO_CASES = [
     ("both speed forms", edit("initial_speed_kmh = 10.0", "initial_speed_kmh = 10.0\ninitial_speed = 2.7"),
      "vehicle.initial_speed_kmh: give either initial_speed [m/s] or initial_speed_kmh, not both"),
     ("steering input without steering", edit('steering = "front"', 'steering = "none"'),
-     "inputs.steer.values_deg: the vehicle has steering = 'none', so the steering input must stay 0"),
+     "inputs.steer.values_deg: the vehicle has steering = 'none', which does not steer: the steering input must stay 0"),
     ("missing FMU", BASE + '\n[units.wheel3]\nfmu = "nope.fmu"\n', "units.wheel3.fmu: expected an FMU file"),
     ("a unit the rover lacks", BASE + '\n[units.wheel9]\nfmu = "default"\n', "units.wheel9: expected 'chassis', 'terrain' or wheel1..wheel6"),
     ("a port map entry of the wrong type", BASE + "\n[units.wheel2.port_map]\nhub_vx = 3\n",

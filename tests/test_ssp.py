@@ -47,6 +47,21 @@ def test_a_terrain_and_speed_hold_export_runs_back_to_the_same_results(fmu_dir, 
     assert (tmp_path / "scenario" / "results.csv").read_text() == (tmp_path / "ssp" / "results.csv").read_text()
 
 
+def test_a_skid_steered_path_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch):
+    """The path, the yaw-rate hold and the pose fed back to the driver travel in the archive."""
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    base = Path(__file__).resolve().parent.parent / "scenarios"
+    text = (base / "turn_comparison.toml").read_text().replace('steering = "ackermann"', 'steering = "skid"')
+    scenario_file = tmp_path / "skid_path.toml"
+    scenario_file.write_text(text.replace("duration = 40.0", "duration = 3.0").replace("paths/", f"{base}/paths/"))
+    ssp = export_ssp(load_scenario(scenario_file), tmp_path / "skid.ssp", fmu_dir=fmu_dir)
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet"]) == 0
+    assert main(["run", str(ssp), "--out", str(tmp_path / "ssp"), "--quiet"]) == 0
+    a = (tmp_path / "scenario" / "results.csv").read_text()
+    assert "driver.cross_track_error" in a.splitlines()[0]
+    assert a == (tmp_path / "ssp" / "results.csv").read_text()
+
+
 def _ssd(components: str, connections: str, experiment: str = '<ssd:DefaultExperiment startTime="0" stopTime="2.0"/>') -> str:
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
