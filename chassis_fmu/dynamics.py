@@ -189,6 +189,38 @@ def derivative(p: ChassisParams, x: ChassisState, loads: WheelLoads, grade_pitch
     )
 
 
+class BodyAcceleration(NamedTuple):
+    """The body's accelerations at one instant: a_x, a_y at the CoG from the wheel forces (Eq.
+    2.33-2.34) [m/s^2], the heave acceleration z'' [m/s^2] and the yaw, pitch and roll angular
+    accelerations [rad/s^2]."""
+
+    ax: float
+    ay: float
+    az: float
+    yaw: float
+    pitch: float
+    roll: float
+
+
+def body_acceleration(p: ChassisParams, x: ChassisState, loads: WheelLoads, grade_pitch: float = 0.0,
+                      grade_roll: float = 0.0) -> BodyAcceleration:
+    d = derivative(p, x, loads, grade_pitch, grade_roll)
+    return BodyAcceleration(*accelerations(p, loads), d[7], d[3], d[9], d[11])
+
+
+def point_acceleration(a: BodyAcceleration, x: ChassisState, point: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Body-frame acceleration (x, y, z) [m/s^2] of the body point (x_p, y_p, z_p) [m], z_p above the
+    CoG (a crew seat): the CoG's, plus the angular accelerations' and the yaw rate's centripetal
+    terms, pitch and roll taken small (as in :func:`hub_kinematics`)."""
+    px, py, pz = point
+    r = x.yaw_rate
+    return (
+        a.ax + pz * a.pitch - a.yaw * py - r * r * px,
+        a.ay - pz * a.roll + a.yaw * px - r * r * py,
+        a.az - px * a.pitch + py * a.roll,
+    )
+
+
 def hub_kinematics(x: ChassisState, wheel_x: float, wheel_y: float) -> tuple[float, float, float, float]:
     """(hub_z, hub_vz, hub_vx, hub_vy) of the wheel at (x_i, y_i) (Eq. 2.16-2.19, 2.30-2.31)."""
     return (

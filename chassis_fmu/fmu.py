@@ -14,8 +14,20 @@ from typing import Any
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .dynamics import ChassisParams, ChassisState, accelerations, advance, hub_kinematics, sideslip, wheel_loads, wheel_positions
-from .ports import DEFAULTS, FORCE_NAMES, GRADE_INPUTS, HUB_OUTPUTS, INITIAL_STATE, MAX_WHEELS, PARAMETER_NAMES, PORTS
+from .dynamics import (
+    BodyAcceleration,
+    ChassisParams,
+    ChassisState,
+    accelerations,
+    advance,
+    body_acceleration,
+    hub_kinematics,
+    point_acceleration,
+    sideslip,
+    wheel_loads,
+    wheel_positions,
+)
+from .ports import DEFAULTS, FORCE_NAMES, GRADE_INPUTS, HUB_OUTPUTS, INITIAL_STATE, MAX_WHEELS, PARAMETER_NAMES, PORTS, SEAT_AXES
 
 
 class Chassis(PortSlave):
@@ -32,6 +44,7 @@ class Chassis(PortSlave):
         self._positions: list[tuple[float, float]] = []
         self._state: ChassisState | None = None
         self._hubs: list[tuple[float, ...]] | None = None
+        self._acceleration: BodyAcceleration | None = None  # at the state and the inputs set last, a cache
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -54,6 +67,12 @@ class Chassis(PortSlave):
             return lambda: accelerations(self.params, self._loads())[axis]
         if name == "sideslip":
             return lambda: sideslip(self._current_state())
+        if name == "az":
+            return lambda: self._body_acceleration().az
+        if name.startswith("seat"):
+            seat, axis = name.split(".")
+            k = int(seat[4:])
+            return lambda: self._seat(k)[SEAT_AXES.index(axis)]
         field_index = ChassisState._fields.index(name)
         return lambda: self._current_state()[field_index]
 
@@ -64,6 +83,7 @@ class Chassis(PortSlave):
 
             def set_grade(value: float) -> None:
                 self._grades[index] = value
+                self._acceleration = None
 
             return set_grade
         if port.causality == "input":
@@ -71,6 +91,7 @@ class Chassis(PortSlave):
 
             def set_force(value: float) -> None:
                 self._forces[index] = value
+                self._acceleration = None
 
             return set_force
         if port.causality == "parameter":
@@ -79,6 +100,7 @@ class Chassis(PortSlave):
                 self._values[name] = value
                 self._params = None
                 self._hubs = None
+                self._acceleration = None
 
             return set_parameter
         return None
@@ -104,6 +126,17 @@ class Chassis(PortSlave):
             self._hubs += [(0.0, 0.0, 0.0, 0.0)] * (MAX_WHEELS - p.n_wheels)
         return self._hubs[index]
 
+    def _body_acceleration(self) -> BodyAcceleration:
+        if self._acceleration is None:
+            self._acceleration = body_acceleration(self.params, self._current_state(), self._loads(), *self._grades)
+        return self._acceleration
+
+    def _seat(self, k: int) -> tuple[float, float, float]:
+        if k > self._values["n_seats"]:
+            return (0.0, 0.0, 0.0)
+        seat = tuple(self._values[f"seat{k}.{c}"] for c in "xyz")
+        return point_acceleration(self._body_acceleration(), self._current_state(), seat)
+
     def _loads(self):
         n = self.params.n_wheels
         f = self._forces
@@ -115,10 +148,12 @@ class Chassis(PortSlave):
             raise ValueError(f"n_wheels must be even and within 4..{MAX_WHEELS}, got {n}")
         self._state = self._current_state()
         self._hubs = None
+        self._acceleration = None
 
     def step(self, current_time: float, step_size: float) -> bool:
         self._state = advance(self.params, self._current_state(), self._loads(), step_size, *self._grades)
         self._hubs = None
+        self._acceleration = None
         return True
 
     def internal_state(self) -> dict[str, Any]:
@@ -129,3 +164,4 @@ class Chassis(PortSlave):
         self._forces = list(values["forces"])
         self._grades = list(values["grades"])
         self._hubs = None
+        self._acceleration = None

@@ -14,6 +14,10 @@ from fmu_common.ports import Port
 from .dynamics import ChassisParams, ChassisState, chassis_defaults
 
 MAX_WHEELS = 12
+MAX_SEATS = 4
+# crew seats (x, y, z above the CoG) [m]: two abreast behind the front axle, two more at the CoG
+DEFAULT_SEATS = ((1.5, 0.5, 0.5), (1.5, -0.5, 0.5), (0.0, 0.5, 0.5), (0.0, -0.5, 0.5))
+SEAT_AXES = ("ax", "ay", "az")
 
 DEFAULTS = chassis_defaults(6)
 
@@ -65,6 +69,7 @@ INITIAL_STATE = ("X", "Y", "yaw", "yaw_rate", "vx", "vy")
 
 FORCE_NAMES = tuple(f"wheel{i}.{f}" for i in range(1, MAX_WHEELS + 1) for f in _FORCE_INPUTS)
 _PLANAR_FORCES = tuple(name for name in FORCE_NAMES if not name.endswith(".Fz"))
+_ALL_FORCES = (*FORCE_NAMES, *GRADE_INPUTS)
 
 PORTS: list[Port] = [
     *(
@@ -82,6 +87,20 @@ PORTS: list[Port] = [
     Port("ax", "output", "m/s2", "Inertial longitudinal acceleration F_X/m (Eq. 2.33)", depends_on=_PLANAR_FORCES),
     Port("ay", "output", "m/s2", "Inertial lateral acceleration F_Y/m (Eq. 2.34)", depends_on=_PLANAR_FORCES),
     Port("sideslip", "output", "rad", "Body sideslip angle atan2(vy, vx)"),
+    Port("az", "output", "m/s2", "Heave acceleration of the sprung mass", depends_on=_ALL_FORCES),
+    *(
+        Port(f"seat{k}.{axis}", "output", "m/s2", f"Seat {k} {desc} acceleration, body frame (SPEC §9)", depends_on=_ALL_FORCES)
+        for k in range(1, MAX_SEATS + 1)
+        for axis, desc in zip(SEAT_AXES, ("longitudinal", "lateral", "vertical"))
+    ),
+    *(
+        Port(f"seat{k}.{c}", "parameter", "m", f"Seat {k} position {c} from the CoG ({'up' if c == 'z' else 'body frame'})",
+             DEFAULT_SEATS[k - 1]["xyz".index(c)], variability="fixed")
+        for k in range(1, MAX_SEATS + 1)
+        for c in "xyz"
+    ),
+    Port("n_seats", "parameter", "1", f"Number of crew seats in use (0..{MAX_SEATS}); the others' outputs are 0", 2,
+         variability="fixed", type="Integer"),
     Port("n_wheels", "parameter", "1", f"Number of wheels in use (even, 4..{MAX_WHEELS})", 6, variability="fixed", type="Integer"),
     *(Port(name, "parameter", unit, desc, float(getattr(DEFAULTS, name))) for name, (unit, desc) in _PARAMETERS.items()),
     *(

@@ -63,11 +63,14 @@ def test_output_dependencies_are_the_true_ones(fmu_dir):
 
     wheel = deps(model_description(fmu_dir / "WheelSuspension.fmu"))
     assert wheel["Fx"] == {"hub_vx", "hub_vy", "steer", "terrain_z"}
-    assert wheel["Fz"] == {"hub_z", "hub_vz"}
+    assert wheel["Fz"] == {"hub_z", "hub_vz", "damping"} and wheel["vz_unsprung"] == set()
     assert wheel["omega"] == set() and "torque" not in set().union(*wheel.values())
     chassis = deps(model_description(fmu_dir / "Chassis.fmu"))
     assert chassis["wheel1.hub_vx"] == set() and chassis["X"] == set()
     assert "wheel3.Fx" in chassis["ax"] and "wheel3.Fz" not in chassis["ax"]
+    assert "wheel3.Fz" in chassis["seat1.az"] and "grade_pitch" in chassis["az"]
+    controller = deps(model_description(fmu_dir / "SuspensionController.fmu"))
+    assert controller["wheel2.damping"] == {"wheel2.hub_vz", "wheel2.vz_unsprung"}
 
 
 def test_same_source_gives_the_same_fmu(fmu_dir, tmp_path):

@@ -15,9 +15,21 @@ from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
 from .ports import PORTS, ground_soil, params_from_values
-from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelInputs, WheelState, WheelUnitParams, advance, initial_state, normal_gravity, outputs
+from .unit import (
+    INPUT_NAMES,
+    OUTPUT_NAMES,
+    WheelInputs,
+    WheelState,
+    WheelUnitParams,
+    advance,
+    initial_state,
+    normal_gravity,
+    outputs,
+    suspension_damping,
+)
 
 _GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
+_DAMPING = INPUT_NAMES.index("damping")
 
 
 class WheelSuspension(PortSlave):
@@ -30,6 +42,7 @@ class WheelSuspension(PortSlave):
         self._values = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._inputs = [self._values[name] for name in INPUT_NAMES]
         self._inputs[_GROUND_GRAVITY] = None  # level ground until a master sets it
+        self._inputs[_DAMPING] = None  # the parameter c_s until a controller sets it
         self._params: WheelUnitParams | None = None
         self._state: WheelState | None = None  # None until initialization ends
         self._substep = 0.0
@@ -44,6 +57,8 @@ class WheelSuspension(PortSlave):
         name = port.name
         if name == "ground_gravity":
             return lambda: normal_gravity(self.params, WheelInputs(*self._inputs))
+        if name == "damping":
+            return lambda: suspension_damping(self.params, WheelInputs(*self._inputs))
         return lambda: self._values[name]
 
     def setter(self, port: Port):

@@ -31,6 +31,9 @@ _INPUTS = [
     Port("terrain_z", "input", "m", "Terrain height under the wheel, from the static contact", 0.0),
     Port("ground_gravity", "input", "m/s2",
          "Gravity normal to the ground g_z (SPEC §7); until a master sets it, the parameter gravity (level ground)", 1.62),
+    Port("damping", "input", "N.s/m",
+         "Damper coefficient commanded by a semi-active controller (SPEC §9), clipped at 0; until a master sets it,"
+         " the parameter suspension_damping", 5027.0),
 ]
 # the soil under the wheel from a terrain unit's soil map, used instead of soil.<name> when soil_from_ground = 1
 GROUND_SOIL_INPUTS = [
@@ -41,7 +44,7 @@ GROUND_SOIL_INPUTS = [
 _OUTPUTS = [
     Port("Fx", "output", "N", "Longitudinal force on the chassis, body frame", depends_on=_FORCE_DEPS),
     Port("Fy", "output", "N", "Lateral force on the chassis, body frame, left positive", depends_on=_FORCE_DEPS),
-    Port("Fz", "output", "N", "Total suspension force on the chassis, up positive", depends_on=("hub_z", "hub_vz")),
+    Port("Fz", "output", "N", "Total suspension force on the chassis, up positive", depends_on=("hub_z", "hub_vz", "damping")),
     Port("wheel_load", "output", "N", "Vertical wheel load W on the soil (Eq. 2.43)", depends_on=_LOAD_DEPS),
     Port("sinkage", "output", "m", "Static sinkage z (Eq. 3.2)", depends_on=_LOAD_DEPS),
     Port("slip", "output", "1", "Longitudinal slip ratio s (Eq. 3.6)", depends_on=_SLIP_DEPS),
@@ -57,6 +60,7 @@ _OUTPUTS = [
     Port("drawbar_pull", "output", "N", "Drawbar pull H - Rc - Rb (Eq. 3.21)", depends_on=_FORCE_DEPS),
     Port("z_unsprung", "output", "m", "Unsprung mass height from static equilibrium"),
     Port("contact_length", "output", "m", "Contact length l = r theta_f (Eq. 3.3)", depends_on=_LOAD_DEPS),
+    Port("vz_unsprung", "output", "m/s", "Unsprung mass vertical velocity, up positive"),
 ]
 
 _UNIT_PARAMETERS = {

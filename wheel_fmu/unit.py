@@ -91,11 +91,17 @@ class WheelInputs(NamedTuple):
     torque: float = 0.0
     terrain_z: float = 0.0
     ground_gravity: float | None = None  # g_z [m/s^2] on a grade (SPEC §7); None: level ground, the parameter gravity
+    damping: float | None = None  # [N s/m] commanded by a semi-active controller (SPEC §9); None: the parameter c_s
 
 
 def normal_gravity(p: WheelUnitParams, u: WheelInputs) -> float:
     """g_z, the gravity normal to the ground the wheel stands on [m/s^2]."""
     return p.gravity if u.ground_gravity is None else u.ground_gravity
+
+
+def suspension_damping(p: WheelUnitParams, u: WheelInputs) -> float:
+    """The damper's coefficient [N s/m]: a controller's command (clipped at 0) while one is connected, else c_s."""
+    return p.suspension_damping if u.damping is None else max(u.damping, 0.0)
 
 
 class WheelOutputs(NamedTuple):
@@ -119,6 +125,7 @@ class WheelOutputs(NamedTuple):
     drawbar_pull: float  # H - Rc - Rb [N]
     z_unsprung: float  # [m]
     contact_length: float  # [m]
+    vz_unsprung: float  # [m/s]
 
 
 OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields
@@ -174,9 +181,9 @@ def wheel_unit_defaults(
     return WheelUnitParams(**values)
 
 
-def suspension_force(p: WheelUnitParams, hub_z: float, hub_vz: float, z_u: float, vz_u: float) -> float:
+def suspension_force(p: WheelUnitParams, u: WheelInputs, z_u: float, vz_u: float) -> float:
     """Total suspension force on the chassis, up positive [N] (SPEC §3)."""
-    return p.sprung_load - p.suspension_stiffness * (hub_z - z_u) - p.suspension_damping * (hub_vz - vz_u)
+    return p.sprung_load - p.suspension_stiffness * (u.hub_z - z_u) - suspension_damping(p, u) * (u.hub_vz - vz_u)
 
 
 def wheel_load(p: WheelUnitParams, terrain_z: float, z_u: float) -> float:
@@ -223,8 +230,8 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     is this state's.
     """
     z_u, vz_u, omega, shear_x, shear_y, sigma = x
-    hub_z, hub_vz, hub_vx, hub_vy, steer, _torque, terrain_z, _g_z = u
-    fz = suspension_force(p, hub_z, hub_vz, z_u, vz_u)
+    hub_vx, hub_vy, steer, terrain_z = u.hub_vx, u.hub_vy, u.steer, u.terrain_z
+    fz = suspension_force(p, u, z_u, vz_u)
     load = wheel_load(p, terrain_z, z_u)
     if patch is None or patch.wheel_load != load:
         patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
@@ -246,7 +253,7 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     return WheelOutputs(
         fx, fy, fz, patch.wheel_load, patch.sinkage, tr.slip, tr.slip_angle, omega,
         tr.gross_traction, tr.Fx_gross, tr.Fy_gross, fx_w, fy_w, rc, rb,
-        tr.gross_traction - rc - rb, z_u, patch.contact_length,
+        tr.gross_traction - rc - rb, z_u, patch.contact_length, vz_u,
     )
 
 
@@ -311,7 +318,8 @@ def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: 
     m = p.unsprung_mass
     g_z = normal_gravity(p, u)
     k_s = p.suspension_stiffness
-    base = k_s * u.hub_z + p.suspension_damping * u.hub_vz
+    c = suspension_damping(p, u)
+    base = k_s * u.hub_z + c * u.hub_vz
 
     def solve(in_contact: bool) -> tuple[float, float]:
         if in_contact:
@@ -324,9 +332,9 @@ def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: 
             f = base - p.sprung_load - m * g_z
         if k <= 0.0:
             # no spring at all: constant acceleration under the damper, explicit in w
-            acc = (f - p.suspension_damping * w0) / m
+            acc = (f - c * w0) / m
             return z0 + h * w0 + 0.5 * h * h * acc, w0 + h * acc
-        return _linear_oscillator_step(z0, w0, k, p.suspension_damping, m, f, h)
+        return _linear_oscillator_step(z0, w0, k, c, m, f, h)
 
     start_contact = wheel_load(p, u.terrain_z, z0) > 0.0
     z1, w1 = solve(start_contact)

@@ -15,9 +15,10 @@ from typing import Any
 from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResult, simulate
 from ..cosim.run import MAX_STEPS
 from ..fmi import FmuError
-from ..rover.figures import FIGURE_POINTS, plot_run, recorded_wheels
+from ..rover.figures import FIGURE_POINTS, plot_ride, plot_run, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
+from ..rover.ride import RideMetrics
 from ..rover.run import run_cosimulation
 from ..rover.spec import default_fmu_dir
 from ..rover.static import format_static_table, static_table
@@ -129,18 +130,20 @@ def run_scenario(
             if system.chassis.fmu is None or any(w.fmu is None for w in system.wheels):
                 ensure_fmus(fmu_dir, log)
             accumulated = KeyFigures(scenario.n_wheels)
+            ride = RideMetrics(scenario.n_wheels, len(scenario.seats), scenario.ride_start)
             try:
                 done = run_cosimulation(
                     system, inputs, stop_time=scenario.duration, step_size=scenario.step_size, output_interval=scenario.output_interval,
                     coupling=scenario.coupling, extrapolation=scenario.extrapolation, events=scenario.parameter_events(),
-                    record=scenario.record, output_path=csv, progress=progress, keep_in_memory=False, consumers=[accumulated],
+                    record=scenario.record, output_path=csv, progress=progress, keep_in_memory=False, consumers=[accumulated, ride],
                     max_steps=None if force else MAX_STEPS, check_disk=not force,
                 )
             except RunawayError as exc:
                 raise ScenarioError(scenario.file, "run.duration, run.step, run.output_interval",
                                     f"{exc}; change them or pass --force") from None
             finally:
-                summary["key_figures"] = accumulated.figures()
+                ride_figures, summary["ride_note"] = ride.figures()
+                summary["key_figures"] = {**accumulated.figures(), **ride_figures}
             summary.update(steps=done.metadata.get("steps"), fmus=done.metadata.get("fmus"),
                            skipped_parameters=done.metadata.get("skipped_parameters"))
             result = RunResult.from_file(csv, max_points=FIGURE_POINTS)
@@ -157,13 +160,16 @@ def run_scenario(
     summary["wall_time_s"] = wallclock.perf_counter() - t0
     outcome = _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
     steered = scenario.path is not None or scenario.yaw_rate is not None or scenario.steering not in ("front", "double", "none")
-    if result is not None and len(result.time) > 1 and (figures and (scenario.terrain is not None or steered) or animate):
+    extra = scenario.terrain is not None or steered or scenario.suspension is not None
+    if result is not None and len(result.time) > 1 and (figures and extra or animate):
         positions = system.rover.positions()
         title = f"{scenario.name} ({scenario.n_wheels} wheels)"
         if figures and scenario.terrain is not None:
             plot_terrain_run(result, scenario.terrain, positions, out / "figures", title)
         if figures and steered:
             plot_steering_run(result, positions, out / "figures", title, path=None if scenario.path is None else scenario.path.points)
+        if figures and scenario.suspension is not None:
+            plot_ride(result, scenario.n_wheels, out / "figures", title, outcome.summary.get("key_figures"))
         if animate:
             log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
     return outcome

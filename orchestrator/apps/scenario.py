@@ -15,10 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from chassis_fmu.dynamics import wheel_label
+from chassis_fmu.ports import DEFAULT_SEATS, MAX_SEATS
 from driver_fmu.holds import DEFAULT_TORQUE_LIMIT, DEFAULT_YAW_BANDWIDTH, speed_hold_gains, yaw_rate_gains
 from driver_fmu.path import Path as DriverPath
 from driver_fmu.ports import DEFAULT_HEADING_GAIN, DEFAULT_LOOKAHEAD, DEFAULT_MAX_STEER
 from driver_fmu.steering import GEOMETRIES, TORQUE_STEERED, torque_sides, wheel_angles, yaw_moment_arms
+from suspension_fmu.laws import LAWS, DampingLaw
 from terrain_fmu.ground import GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu.soil import Soil
@@ -91,6 +93,9 @@ class Scenario:
     yaw_rate: Schedule | None = None  # yaw-rate hold target [rad/s]
     path: DriverPath | None = None
     lookahead: float = DEFAULT_LOOKAHEAD  # [m]
+    suspension: dict[str, Any] | None = None  # [suspension]: the law and the settings given (the rest default per wheel)
+    seats: tuple[tuple[float, float, float], ...] = DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
+    ride_start: float = 0.0  # [s] ride comfort evaluated from then on
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -114,6 +119,7 @@ class Scenario:
                                                             "values_deg_s": [math.degrees(v) for v in self.yaw_rate.values],
                                                             "interpolation": self.yaw_rate.interpolation},
             "path": None if self.path is None else {"points": [list(p) for p in self.path.points], "lookahead": self.lookahead},
+            "suspension": self.suspension, "seats": [list(s) for s in self.seats], "ride_start": self.ride_start,
         }
 
     # --- mapping onto the system API ---------------------------------------
@@ -245,7 +251,24 @@ class Scenario:
             )
         wheels = tuple(specs.get(f"wheel{i}", UnitSpec()) for i in range(1, self.n_wheels + 1))
         return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, terrain=self.terrain,
-                          terrain_unit=specs.get("terrain", UnitSpec()), initial_speed=self.initial_speed, fmu_dir=fmu_dir)
+                          terrain_unit=specs.get("terrain", UnitSpec()), initial_speed=self.initial_speed, fmu_dir=fmu_dir,
+                          suspension=self.damping_law(rover), suspension_unit=specs.get("suspension", UnitSpec()), seats=self.seats)
+
+    def damping_law(self, rover: Rover) -> DampingLaw | None:
+        """The ``[suspension]`` law, its defaults from wheel 1's suspension (SPEC §9, docs/ride.md):
+        c_min = 0.2 c_s, c_max = 2 c_s, c_sky = 2 sqrt(k_s m_s,wheel) (the body mode critically damped),
+        c_ground = 2 sqrt((k_s + k_t) m_u) (the wheel-hop mode critically damped), alpha = 0.5."""
+        if self.suspension is None:
+            return None
+        w = rover.wheels[0]
+        defaults = {"c_min": 0.2 * w.suspension_damping, "c_max": 2.0 * w.suspension_damping,
+                    "c_sky": 2.0 * math.sqrt(w.suspension_stiffness * w.sprung_load / w.gravity),
+                    "c_ground": 2.0 * math.sqrt((w.suspension_stiffness + w.radial_stiffness) * w.unsprung_mass), "alpha": 0.5}
+        settings = {**defaults, **{k: v for k, v in self.suspension.items() if k != "law"}}
+        try:
+            return DampingLaw(self.suspension["law"], **settings)
+        except ValueError as exc:
+            raise ScenarioError(self.file, "suspension", str(exc)) from None
 
 
 def _cut_at(schedule: Schedule, t: float) -> Schedule:
@@ -332,6 +355,40 @@ def _yaw_rate_schedule(table: Table) -> Schedule:
         if abs(v) > limit:
             raise ScenarioError(table.file, f"{table.key(key)}[{i}]", f"expected a yaw rate within +-{limit:g}, got {v:g}")
     return schedule.scaled(math.pi / 180.0) if key == "values_deg" else schedule
+
+
+def _suspension(table: Table) -> dict[str, Any] | None:
+    """``[suspension]``: the damping law and the settings given (N s/m; alpha in [0, 1])."""
+    if not table.data:
+        return None
+    out: dict[str, Any] = {"law": table.string("law", required=True, choices=LAWS)}
+    for key in ("c_min", "c_max", "c_sky", "c_ground", "alpha"):
+        if table.has(key):
+            out[key] = table.number(key, minimum=0.0, maximum=1.0 if key == "alpha" else None)
+    table.done()
+    return out
+
+
+def _ride(table: Table, duration: float) -> tuple[tuple[tuple[float, float, float], ...], float]:
+    """``[ride]``: the crew seats (x, y, z) [m] from the CoG, 1 to MAX_SEATS of them, and ``start``,
+    the time [s] from which ride comfort is evaluated (default 0)."""
+    start = table.number("start", 0.0, minimum=0.0)
+    if start >= duration:
+        raise table.error("start", f"expected a time before the end of the run ({duration:g} s), got {start:g}")
+    if not table.has("seats"):
+        table.done()
+        return DEFAULT_SEATS[:2], start
+    raw = table.raw("seats")
+    if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_SEATS:
+        raise table.error("seats", f"expected a list of 1 to {MAX_SEATS} seats [x, y, z], got {raw!r}")
+    seats = []
+    for i, seat in enumerate(raw):
+        if (not isinstance(seat, list) or len(seat) != 3
+                or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in seat)):
+            raise ScenarioError(table.file, f"{table.key('seats')}[{i}]", f"expected a seat position [x, y, z] in m, got {seat!r}")
+        seats.append((float(seat[0]), float(seat[1]), float(seat[2])))
+    table.done()
+    return tuple(seats), start
 
 
 def _soil_si(values: Mapping[str, float]) -> dict[str, float]:
@@ -493,6 +550,8 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
             raise inputs.error("path", "the path follower steers: give [inputs.path] without [inputs.steer] or [inputs.yaw_rate]")
     driver = _driver_settings(top.table("driver"), speed is not None, yaw_rate is not None or (followed is not None and steering == "skid"),
                               followed is not None)
+    suspension = _suspension(top.table("suspension"))
+    seats, ride_start = _ride(top.table("ride"), duration)
     terrain, terrain_summary = read_terrain(top.table("terrain"), _soil_values)
     if terrain is not None and terrain.soil_regions and any(k.startswith("soil.") for v in per_wheel.values() for k in v):
         raise ScenarioError(file, "wheel", "with a soil map ([[terrain.soil]]) the map gives every wheel its soil; drop the per-wheel soil")
@@ -501,10 +560,10 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     units_table = top.table("units")
     for unit_name in list(units_table.data):
         sub = units_table.table(unit_name)
-        if unit_name not in ("chassis", "terrain"):
+        if unit_name not in ("chassis", "terrain", "suspension"):
             ref = unit_name[5:] if unit_name.startswith("wheel") and unit_name[5:].isdigit() else None
             if ref is None or not 1 <= int(ref) <= wheels:
-                raise units_table.error(unit_name, f"expected 'chassis', 'terrain' or wheel1..wheel{wheels}")
+                raise units_table.error(unit_name, f"expected 'chassis', 'terrain', 'suspension' or wheel1..wheel{wheels}")
         entry: dict[str, Any] = {}
         fmu = sub.string("fmu", "default")
         if fmu != "default":
@@ -559,4 +618,5 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
         record_format=record_format, terrain=terrain, terrain_summary=terrain_summary, speed=speed, driver=driver,
         yaw_rate=yaw_rate, path=None if followed is None else followed[0], lookahead=DEFAULT_LOOKAHEAD if followed is None else followed[1],
+        suspension=suspension, seats=seats, ride_start=ride_start,
     )

@@ -191,3 +191,33 @@ def plot_comparison(runs: Sequence[tuple[str, RunResult, int]], out_dir: str | P
         axes[0, 0].set_ylabel(s.label)
         written.append(_save(fig, out / f"{name}.png"))
     return written
+
+
+def plot_ride(result: RunResult, n_wheels: int, out_dir: str | Path, title: str = "", figures: dict | None = None) -> Path | None:
+    """``ride.png``: every seat's accelerations (its weighted r.m.s. values from ``figures`` in the
+    legend) and, with a semi-active suspension, the damping commands; None without seats."""
+    seats = [k for k in range(1, 5) if _has(result, f"chassis.seat{k}.az")]
+    if not seats:
+        return None
+    figures = figures or {}
+    damped = [i for i in range(1, n_wheels + 1) if _has(result, f"wheel{i}.damping")]
+    panels = 3 + bool(damped)
+    fig, axes = plt.subplots(panels, 1, figsize=(9, 2.6 * panels), sharex=True)
+    t = result.time
+    for row, (axis, label, weighted) in enumerate((("az", "vertical", "awz"), ("ax", "longitudinal", "awx"), ("ay", "lateral", "awy"))):
+        for k in seats:
+            value = figures.get(f"seat{k}_{weighted}")
+            note = f" (weighted r.m.s. {value:.3g} m/s²)" if value is not None else ""
+            axes[row].plot(t, result[f"chassis.seat{k}.{axis}"], lw=0.6, label=f"seat {k}{note}")
+        axes[row].set_ylabel(f"{label} [m/s²]")
+        axes[row].grid(True, alpha=0.3)
+        axes[row].legend(fontsize="small", loc="upper right")
+    if damped:
+        for i in damped:
+            axes[3].plot(t, result[f"wheel{i}.damping"], lw=0.6, label=f"{i}: {wheel_label(i, n_wheels)}", **_wheel_style(i, n_wheels))
+        axes[3].set_ylabel("damping [N s/m]")
+        axes[3].grid(True, alpha=0.3)
+        axes[3].legend(fontsize="small", ncol=3, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(f"{title} — crew seats (ISO 2631-1 weighted values in the legend)".strip(" —"))
+    return _save(fig, Path(out_dir) / "ride.png")

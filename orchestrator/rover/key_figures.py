@@ -187,14 +187,22 @@ class KeyFigures:
 FIGURE_NAMES = ("duration", "distance_travelled", "final_X", "final_Y", "final_heading_deg", "turning_radius", "peak_yaw_rate_deg_s",
                 "final_vx", "min_wheel_load", "max_wheel_load", "peak_sinkage", "peak_slip", "peak_slip_angle_deg", "mean_slip_angle_deg",
                 "cross_track_rms", "cross_track_max", "peak_motor_torque", "motor_energy", "final_drive_torque", "final_peak_slip",
-                "energy_per_metre")
+                "energy_per_metre",
+                # ride (orchestrator.rover.ride)
+                "peak_pitch_rate_deg_s", "peak_roll_rate_deg_s", "wheel_load_variation_max", "wheel_load_variation_mean",
+                "ride_awz_max", "ride_av_max", "ride_vdvz_max")
 PER_WHEEL_FIGURES = ("peak_torque_wheel", "motor_energy_wheel")
+PER_SEAT_FIGURES = ("awx", "awy", "awz", "av", "vdvx", "vdvy", "vdvz")  # seat<k>_<figure>
 
 
 def is_key_figure(name: str) -> bool:
-    """Whether :class:`KeyFigures` can give a figure of this name (per-wheel ones for wheels 1..12)."""
+    """Whether a run's key figures can hold a figure of this name (per-wheel ones for wheels 1..12,
+    per-seat ones for seats 1..4)."""
     if name in FIGURE_NAMES:
         return True
+    if name.startswith("seat") and "_" in name:
+        seat, figure = name[4:].split("_", 1)
+        return seat.isdigit() and 1 <= int(seat) <= 4 and figure in PER_SEAT_FIGURES
     stem = name.rstrip("0123456789")
     return stem in PER_WHEEL_FIGURES and stem != name and 1 <= int(name[len(stem):]) <= 12
 

@@ -14,6 +14,8 @@ from pathlib import Path
 from chassis_fmu import ports as chassis_ports
 from driver_fmu import ports as driver_ports
 from fmu_common.ports import BASE_UNITS, Port
+from suspension_fmu import ports as suspension_ports
+from suspension_fmu.laws import LAWS, DampingLaw
 from terrain_fmu import ports as terrain_ports
 from terrain_fmu.surface import Terrain
 from wheel_fmu import ports as wheel_ports
@@ -23,7 +25,10 @@ from .vehicle import Rover
 CHASSIS = "chassis"
 DRIVER = "driver"
 TERRAIN = "terrain"
-DEFAULT_FMUS = {CHASSIS: "Chassis.fmu", "wheel": "WheelSuspension.fmu", DRIVER: "DriverSchedule.fmu", TERRAIN: "Terrain.fmu"}
+SUSPENSION = "suspension"
+DEFAULT_FMUS = {CHASSIS: "Chassis.fmu", "wheel": "WheelSuspension.fmu", DRIVER: "DriverSchedule.fmu", TERRAIN: "Terrain.fmu",
+                SUSPENSION: "SuspensionController.fmu"}
+NAMED_UNITS = (CHASSIS, DRIVER, TERRAIN, SUSPENSION)  # the units that are not wheels
 
 # Ports a unit must offer (directly or through its port map); the rest of the
 # contract is optional: recorded or set when present.
@@ -84,12 +89,17 @@ class SystemSpec:
     initial_speed: float = 0.0  # [m/s]
     initial_omega: Sequence[float] | None = None  # [rad/s], default r omega = v0
     fmu_dir: Path | None = None  # where the default FMUs are; None: default_fmu_dir()
+    suspension: DampingLaw | None = None  # None: passive dampers, no controller unit
+    suspension_unit: UnitSpec = field(default_factory=UnitSpec)
+    seats: tuple[tuple[float, float, float], ...] = chassis_ports.DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
 
     def __post_init__(self) -> None:
         if not self.wheels:
             object.__setattr__(self, "wheels", tuple(UnitSpec() for _ in range(self.rover.n_wheels)))
         if len(self.wheels) != self.rover.n_wheels:
             raise ValueError(f"{self.rover.n_wheels} wheels configured but {len(self.wheels)} wheel units given")
+        if len(self.seats) > chassis_ports.MAX_SEATS:
+            raise ValueError(f"at most {chassis_ports.MAX_SEATS} crew seats, got {len(self.seats)}")
 
     @property
     def n_wheels(self) -> int:
@@ -102,7 +112,8 @@ class SystemSpec:
 
     def unit_names(self) -> list[str]:
         names = [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1)), DRIVER]
-        return names + [TERRAIN] if self.terrain is not None else names
+        names += [TERRAIN] if self.terrain is not None else []
+        return names + [SUSPENSION] if self.suspension is not None else names
 
     def unit(self, name: str) -> UnitSpec:
         if name == CHASSIS:
@@ -111,6 +122,8 @@ class SystemSpec:
             return self.driver
         if name == TERRAIN:
             return self.terrain_unit
+        if name == SUSPENSION:
+            return self.suspension_unit
         return self.wheels[int(name[5:]) - 1]
 
     def fmu_path(self, name: str) -> Path:
@@ -118,7 +131,7 @@ class SystemSpec:
         spec = self.unit(name)
         if spec.fmu is not None:
             return Path(spec.fmu)
-        kind = name if name in (CHASSIS, DRIVER, TERRAIN) else "wheel"
+        kind = name if name in NAMED_UNITS else "wheel"
         return (self.fmu_dir or default_fmu_dir()) / DEFAULT_FMUS[kind]
 
     def contract_parameters(self, name: str) -> dict[str, float | str]:
@@ -128,9 +141,13 @@ class SystemSpec:
             return {}
         if name == TERRAIN:
             return terrain_parameters(self.rover, self.terrain)
+        if name == SUSPENSION:
+            return suspension_parameters(self.rover, self.suspension)
         if name == CHASSIS:
             values = chassis_ports.parameter_values(self.rover.chassis)
             values["vx0"] = v0
+            values["n_seats"] = len(self.seats)
+            values.update({f"seat{k}.{c}": v for k, seat in enumerate(self.seats, start=1) for c, v in zip("xyz", seat)})
             return values
         index = int(name[5:]) - 1
         params = self.rover.wheels[index]
@@ -155,9 +172,17 @@ def terrain_parameters(rover: Rover, terrain: Terrain | None) -> dict[str, float
     return values
 
 
+def suspension_parameters(rover: Rover, law: DampingLaw) -> dict[str, float | int]:
+    """The suspension controller's parameters for ``rover`` under ``law``, by contract name."""
+    values: dict[str, float | int] = {"n_wheels": rover.n_wheels, "law": LAWS.index(law.law), "c_min": law.c_min, "c_max": law.c_max,
+                                      "c_sky": law.c_sky, "c_ground": law.c_ground, "alpha": law.alpha}
+    values.update({f"wheel{i}.passive_damping": w.suspension_damping for i, w in enumerate(rover.wheels, start=1)})
+    return values
+
+
 def contract_ports(name: str) -> dict[str, Port]:
-    """The contract ports of a unit by name (``chassis``, ``wheel<i>``, ``driver`` or ``terrain``)."""
-    tables = {CHASSIS: chassis_ports.PORTS, DRIVER: driver_ports.PORTS, TERRAIN: terrain_ports.PORTS}
+    """The contract ports of a unit by name (``chassis``, ``wheel<i>``, ``driver``, ``terrain`` or ``suspension``)."""
+    tables = {CHASSIS: chassis_ports.PORTS, DRIVER: driver_ports.PORTS, TERRAIN: terrain_ports.PORTS, SUSPENSION: suspension_ports.PORTS}
     return {p.name: p for p in tables.get(name, wheel_ports.PORTS)}
 
 

@@ -15,6 +15,10 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
   whose ``wheel<i>.terrain_z`` and ``wheel<i>.ground_gravity`` (and with a
   soil map ``wheel<i>.ground.<soil name>``) feed wheel i and whose
   ``grade_pitch``, ``grade_roll`` feed the chassis;
+- with a semi-active suspension, the chassis' ``wheel<i>.hub_vz`` and wheel
+  i's ``vz_unsprung`` feed the suspension controller's ``wheel<i>.hub_vz``
+  and ``wheel<i>.vz_unsprung``, and its ``wheel<i>.damping`` feeds wheel i's
+  ``damping``;
 - every contract parameter a unit offers gets the configuration's value.
 
 Each unit's variables are found through its port map (SPEC §5 names by
@@ -30,7 +34,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS
+from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, MAX_SEATS
 from driver_fmu.ports import PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from driver_fmu.schedule import PathProgram, encode_schedules
 from fmu_common.soil_ports import SOIL_FIELDS
@@ -39,11 +43,24 @@ from terrain_fmu.ports import POSE
 from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signal, System, Unit
 from ..fmi import FmuError, FmuFile, Variable
 from .inputs import DriveInputs
-from .spec import CHASSIS, DRIVER, REQUIRED_WHEEL_INPUTS, REQUIRED_WHEEL_OUTPUTS, TERRAIN, PortMapping, SystemSpec, contract_ports, unit_exponents
+from .spec import (
+    CHASSIS,
+    DRIVER,
+    NAMED_UNITS,
+    REQUIRED_WHEEL_INPUTS,
+    REQUIRED_WHEEL_OUTPUTS,
+    SUSPENSION,
+    TERRAIN,
+    PortMapping,
+    SystemSpec,
+    contract_ports,
+    unit_exponents,
+)
 
 FORCES = ("Fx", "Fy", "Fz")
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
+SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
 
 # Limits no rover state reaches; past them the run has diverged.
 HUB_POSITION_BOUND = 100.0  # [m]
@@ -155,16 +172,22 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
 
 
 def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False, soil_map: bool = False,
-                       closed_loop: Sequence[str] = (), path: bool = False) -> list[tuple[str, str, bool]]:
+                       closed_loop: Sequence[str] = (), path: bool = False, suspension: bool = False,
+                       seats: int = MAX_SEATS) -> list[tuple[str, str, bool]]:
     """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
     optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``: with its soil map;
-    ``closed_loop``: the chassis signals the driver's holds and path follower read, ``path``: it follows a path."""
+    ``closed_loop``: the chassis signals the driver's holds and path follower read, ``path``: it follows a path;
+    ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations are recorded."""
     contract = contract_ports(name)
     if name == CHASSIS:
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
         wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
         wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
-        return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
+        others = [p.name for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
+        return wanted + [(p, "output", False) for p in others if not p.startswith("seat") or int(p[4:].split(".")[0]) <= seats]
+    if name == SUSPENSION:
+        wanted = [(f"wheel{i}.{s}", "input", True) for i in range(1, n + 1) for s in SUSPENSION_INPUTS]
+        return wanted + [(f"wheel{i}.damping", "output", True) for i in range(1, n + 1)]
     if name == DRIVER:
         wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
         if set(closed_loop) - {"X", "Y", "yaw"}:  # a hold
@@ -185,6 +208,7 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
     wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS]
     wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
     wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
+    wanted += [("damping", "input", True), ("vz_unsprung", "output", True)] if suspension else []
     wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
     if diagnostics:
         wanted += [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
@@ -192,8 +216,9 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
 
 
 def wheel_capacity(name: str, unit_spec, fmu: FmuFile) -> int:
-    """How many wheels the chassis, driver or terrain unit in ``fmu`` has ports for (through its port map)."""
-    per_wheel = {CHASSIS: [*FORCES, *HUB_OUTPUTS], DRIVER: list(DRIVER_SIGNALS), TERRAIN: list(GROUND_INPUTS)}[name]
+    """How many wheels the chassis, driver, terrain or suspension unit in ``fmu`` has ports for (through its port map)."""
+    per_wheel = {CHASSIS: [*FORCES, *HUB_OUTPUTS], DRIVER: list(DRIVER_SIGNALS), TERRAIN: list(GROUND_INPUTS),
+                 SUSPENSION: [*SUSPENSION_INPUTS, "damping"]}[name]
     n = 0
     while all(unit_spec.mapping(f"wheel{n + 1}.{p}").variable in fmu.variables for p in per_wheel):
         n += 1
@@ -259,14 +284,15 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         fmu = fmus.get(name)
         if fmu is None:
             continue
-        if name in (CHASSIS, DRIVER, TERRAIN):
+        if name in NAMED_UNITS:
             capacity = wheel_capacity(name, unit_spec, fmu)
             if capacity < spec.n_wheels:
                 problems.append(f"{name} ({fmu.path.name}): has ports for {capacity} wheels, the rover has {spec.n_wheels}")
                 continue
         found: dict[str, Port] = {}
         ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
-                                          soil_map=spec.soil_map, closed_loop=inputs.closed_loop, path=inputs.path is not None)
+                                          soil_map=spec.soil_map, closed_loop=inputs.closed_loop, path=inputs.path is not None,
+                                          suspension=spec.suspension is not None, seats=len(spec.seats))
         for port_name, causality, required in ports_wanted:
             mapping = unit_spec.mapping(port_name)
             if not required and mapping.variable not in fmu.variables:
@@ -335,6 +361,15 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         # it must see the pose of the communication point, or that prediction would count twice.
         connections += [_connect(CHASSIS, chassis[p], TERRAIN, terrain[p], predictor="hold") for p in POSE]
         connections += [_connect(TERRAIN, terrain[g], CHASSIS, chassis[g]) for g in GRADE_INPUTS]
+    if spec.suspension is not None:
+        # the controller commands from the speeds of the communication point, held over the step
+        controller = ports[SUSPENSION]
+        for i in range(1, spec.n_wheels + 1):
+            name = f"wheel{i}"
+            connections.append(_connect(CHASSIS, chassis[f"{name}.hub_vz"], SUSPENSION, controller[f"{name}.hub_vz"], predictor="hold"))
+            connections.append(_connect(name, ports[name]["vz_unsprung"], SUSPENSION, controller[f"{name}.vz_unsprung"], predictor="hold"))
+            connections.append(_connect(SUSPENSION, controller[f"{name}.damping"], name, ports[name]["damping"]))
+            signals.append(_signal(f"{name}.damping", SUSPENSION, controller[f"{name}.damping"]))
         signals += [_signal(f"terrain.{p}", TERRAIN, terrain[p]) for p in (*GRADE_INPUTS, "ground_z") if p in terrain]
     # the driver extrapolates the rates to mid-step itself, and its continuous outputs are
     # predicted over the step where they are used (driver_fmu.fmu)

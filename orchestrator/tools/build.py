@@ -33,7 +33,7 @@ from pythonfmu.builder import FmuBuilder
 
 from fmu_common.ports import BASE_UNITS, Port, variability
 
-PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu", "terrain_fmu")
+PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu", "terrain_fmu", "suspension_fmu")
 _ROOT = Path(__file__).resolve().parents[2]
 _GUID_NAMESPACE = uuid.UUID("5b0c8f5e-8a2a-4f57-9a55-2f0f3c1d7e11")
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
@@ -53,6 +53,7 @@ KINDS = (
     UnitKind("WheelSuspension", "wheel_fmu", "fmu", "rover_wheel"),
     UnitKind("DriverSchedule", "driver_fmu", "fmu", "rover_driver"),
     UnitKind("Terrain", "terrain_fmu", "fmu", "rover_terrain"),
+    UnitKind("SuspensionController", "suspension_fmu", "fmu", "rover_suspension"),
 )
 
 
@@ -222,7 +223,8 @@ def fmus_up_to_date(out_dir: str | Path = "fmus") -> bool:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="build-fmus", description="Build the rover's FMUs: Chassis, WheelSuspension, DriverSchedule and Terrain (FMI 2.0 co-simulation).")
+        prog="build-fmus", description="Build the rover's FMUs: Chassis, WheelSuspension, DriverSchedule, Terrain and SuspensionController"
+        " (FMI 2.0 co-simulation).")
     parser.add_argument("--out", default="fmus", help="output folder (default: fmus/)")
     args = parser.parse_args(argv)
     for path in build_fmus(args.out):

@@ -37,8 +37,10 @@ class Check:
 
 
 def unit_kind(fmu: FmuFile) -> str | None:
-    """'chassis', 'wheel', 'driver' or 'terrain' for an FMU that offers that unit's contract ports."""
+    """'chassis', 'wheel', 'driver', 'terrain' or 'suspension' for an FMU that offers that unit's contract ports."""
     names = fmu.variables
+    if "wheel1.damping" in names and "wheel1.vz_unsprung" in names:
+        return "suspension"
     if "wheel1.hub_z" in names or "wheel1.Fx" in names:
         return "chassis"
     if "wheel1.terrain_z" in names and "grade_pitch" in names:
@@ -60,10 +62,10 @@ def contract_checks(fmu: FmuFile) -> Check:
     if kind == "driver":
         return Check("port contract", SKIP, "driver schedule: no contract of its own")
     problems: list[str] = []
-    name = kind if kind in ("chassis", "terrain") else "wheel1"
+    name = kind if kind in ("chassis", "terrain", "suspension") else "wheel1"
     contract = contract_ports(name)
     n = 4
-    per_wheel = {"chassis": "hub_z", "terrain": "terrain_z"}.get(kind)
+    per_wheel = {"chassis": "hub_z", "terrain": "terrain_z", "suspension": "damping"}.get(kind)
     while per_wheel and f"wheel{n + 2}.{per_wheel}" in fmu.variables:
         n += 2
     wanted = [(port, causality) for port, causality, _ in contract_port_list(name, n)]
@@ -71,7 +73,7 @@ def contract_checks(fmu: FmuFile) -> Check:
         resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
         return Check("port contract", FAIL, f"{len(problems)} problem(s): " + "; ".join(p.split(": ", 1)[-1] for p in problems[:5]))
-    section = "§7" if kind == "terrain" else "§5"
+    section = {"terrain": "§7", "suspension": "§9"}.get(kind, "§5")
     return Check("port contract", PASS, f"every {kind} port of SPEC {section}, with causality and unit")
 
 
