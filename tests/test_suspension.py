@@ -148,7 +148,7 @@ def test_passive_controller_gives_the_run_without_it(fmu_dir, tmp_path):
         expected = without[name]
         scale = max(float(np.ptp(expected)), 1e-300)
         assert float(np.max(np.abs(with_controller[name] - expected))) <= 1e-12 * scale, name
-    assert "wheel1.damping" in with_controller.names()
+    assert set(with_controller.names()) - set(without.names()) == {f"wheel{i}.damping" for i in range(1, 7)}
 
 
 def test_seat_acceleration_is_the_second_derivative_of_its_motion(fmu_dir, tmp_path):

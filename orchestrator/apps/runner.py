@@ -18,7 +18,7 @@ from ..fmi import FmuError
 from ..rover.figures import FIGURE_POINTS, plot_ride, plot_run, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
-from ..rover.ride import RideMetrics
+from ..rover.ride import RideMetrics, ride_figures
 from ..rover.run import run_cosimulation
 from ..rover.spec import default_fmu_dir
 from ..rover.static import format_static_table, static_table
@@ -122,9 +122,12 @@ def run_scenario(
                 raise ScenarioError(scenario.file, "units", "--reference solves the project's own equations; it cannot stand in for third-party FMUs")
             result = simulate_reference(
                 system.rover, inputs, initial_speed=scenario.initial_speed, stop_time=scenario.duration,
-                output_interval=scenario.output_interval or scenario.step_size, terrain=scenario.terrain,
+                output_interval=scenario.output_interval or scenario.step_size, terrain=scenario.terrain, suspension=system.suspension,
+                seats=scenario.seats,
             )
             result.to_csv(csv)
+            seat_figures, summary["ride_note"] = ride_figures(result, scenario.n_wheels, len(scenario.seats), scenario.ride_start)
+            summary["key_figures"] = {**key_figures(result, scenario.n_wheels), **seat_figures}
             summary["steps"] = None
         else:
             if system.chassis.fmu is None or any(w.fmu is None for w in system.wheels):
@@ -142,8 +145,8 @@ def run_scenario(
                 raise ScenarioError(scenario.file, "run.duration, run.step, run.output_interval",
                                     f"{exc}; change them or pass --force") from None
             finally:
-                ride_figures, summary["ride_note"] = ride.figures()
-                summary["key_figures"] = {**accumulated.figures(), **ride_figures}
+                seat_figures, summary["ride_note"] = ride.figures()
+                summary["key_figures"] = {**accumulated.figures(), **seat_figures}
             summary.update(steps=done.metadata.get("steps"), fmus=done.metadata.get("fmus"),
                            skipped_parameters=done.metadata.get("skipped_parameters"))
             result = RunResult.from_file(csv, max_points=FIGURE_POINTS)

@@ -20,6 +20,7 @@ from chassis_fmu import dynamics as chassis
 from driver_fmu.holds import drive_torque, hold_torque, integral_rate, speed_along, yaw_rate_command
 from driver_fmu.path import Pursuit, pursue
 from driver_fmu.steering import wheel_angles
+from suspension_fmu.laws import DampingLaw, damping_command
 from terrain_fmu.ground import Ground, GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu import unit as wheel
@@ -34,14 +35,17 @@ N_CHASSIS = len(chassis.ChassisState._fields)
 TERRAIN_MAX_STEP = 0.01  # [s]
 _TIME_EPS = 1e-9  # [s] output instants this close to a switching instant are taken at it
 
-CHASSIS_OUTPUTS = (*chassis.ChassisState._fields, "ax", "ay", "sideslip")
+CHASSIS_OUTPUTS = (*chassis.ChassisState._fields, "ax", "ay", "sideslip", "az")
 
 
 class _Model:
     """The rover's equations at one state: the same functions the FMUs call."""
 
-    def __init__(self, rover, inputs: DriveInputs, terrain: Terrain | None) -> None:
+    def __init__(self, rover, inputs: DriveInputs, terrain: Terrain | None, suspension: DampingLaw | None = None,
+                 seats: Sequence[tuple[float, float, float]] = ()) -> None:
         self.rover = rover
+        self.suspension = suspension
+        self.seats = tuple(seats)
         self.inputs = inputs
         self.positions = rover.positions()
         self.terrain = terrain
@@ -127,7 +131,9 @@ class _Model:
                 params = self._on_soil(params, self.terrain.soil_at(*g.points[i], self.outside))
             ws = wheel.WheelState(*flat[self.offsets[i]: self.offsets[i + 1]])
             tz, g_z = (terrain_z[i], None) if g is None else (g.terrain_z[i], g.gravity[2])
-            u = wheel.WheelInputs(*chassis.hub_kinematics(cs, xi, yi), steers[i], torques[i], tz, g_z)
+            hub = chassis.hub_kinematics(cs, xi, yi)
+            damping = None if self.suspension is None else damping_command(self.suspension, params.suspension_damping, hub[1], ws.vz_unsprung)
+            u = wheel.WheelInputs(*hub, steers[i], torques[i], tz, g_z, damping)
             units.append((params, ws, u, wheel.outputs(params, ws, u)))
         loads = chassis.wheel_loads(self.positions, [o.Fx for *_, o in units], [o.Fy for *_, o in units], [o.Fz for *_, o in units])
         return cs, g, units, loads, pursuit
@@ -176,13 +182,17 @@ def simulate_reference(
     atol: float = 1e-9,
     max_step: float | None = None,
     terrain: Terrain | None = None,
+    suspension: DampingLaw | None = None,
+    seats: Sequence[tuple[float, float, float]] = (),
 ) -> RunResult:
     """Solve the rover's equations from static equilibrium at ``initial_speed`` [m/s].
 
     Every wheel starts rolling without slip (r omega = v0) unless
     ``initial_omega`` [rad/s] is given. ``terrain``: the ground (SPEC §7;
     None: level). A speed hold in ``inputs`` is solved as the continuous PI
-    controller the driver unit samples. ``max_step`` [s] bounds the solver's
+    controller the driver unit samples; a ``suspension`` law commands the
+    dampers continuously (the controller unit samples it). ``seats`` (x, y, z) [m]: the crew seats
+    whose accelerations are recorded. ``max_step`` [s] bounds the solver's
     step: by default none on level ground, :data:`TERRAIN_MAX_STEP` on a
     terrain, whose kinks and lift-offs a large step would leap over into
     divergence. Signals are sampled every
@@ -190,7 +200,7 @@ def simulate_reference(
     """
     if inputs.n_wheels != rover.n_wheels:
         raise ValueError(f"inputs for {inputs.n_wheels} wheels given to a {rover.n_wheels}-wheel rover")
-    model = _Model(rover, inputs, terrain)
+    model = _Model(rover, inputs, terrain, suspension, seats)
     y0 = np.zeros(model.n_states)
     y0[chassis.ChassisState._fields.index("vx")] = initial_speed
     for i, params in enumerate(rover.wheels):
@@ -231,9 +241,10 @@ def simulate_reference(
 def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
     rover = model.rover
     names = [f"chassis.{v}" for v in CHASSIS_OUTPUTS]
+    names += [f"chassis.seat{k}.{a}" for k in range(1, len(model.seats) + 1) for a in ("ax", "ay", "az")]
     for i in range(1, rover.n_wheels + 1):
         names += [f"wheel{i}.{v}" for v in wheel.OUTPUT_NAMES]
-        names += [f"wheel{i}.{v}" for v in ("torque", "steer")]
+        names += [f"wheel{i}.{v}" for v in ("torque", "steer")] + ([f"wheel{i}.damping"] if model.suspension is not None else [])
         if model.terrain is not None:
             names += [f"wheel{i}.terrain_z", f"wheel{i}.rim_height"]
     if model.terrain is not None:
@@ -246,10 +257,13 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
     model.rewind()
     for k, (t, y) in enumerate(zip(t_out, states)):
         cs, g, units, loads, pursuit = model.evaluate(y, float(t))
-        ax, ay = chassis.accelerations(rover.chassis, loads)
-        row = [*cs, ax, ay, chassis.sideslip(cs)]
+        grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
+        body = chassis.body_acceleration(rover.chassis, cs, loads, *grades)
+        row = [*cs, body.ax, body.ay, chassis.sideslip(cs), body.az]
+        for seat in model.seats:
+            row += chassis.point_acceleration(body, cs, seat)
         for i, (_params, _ws, u, out) in enumerate(units):
-            row += [*out, u.torque, u.steer]
+            row += [*out, u.torque, u.steer] + ([u.damping] if model.suspension is not None else [])
             if g is not None:
                 row += [g.terrain_z[i], g.rim_height[i]]
         if g is not None:

@@ -94,6 +94,17 @@ def weighting_sos(w: Weighting, sample_rate: float) -> np.ndarray:
     return np.array(rows)
 
 
+def ride_figures(result, n_wheels: int, n_seats: int, start: float = 0.0) -> tuple[dict[str, float], str | None]:
+    """The :class:`RideMetrics` of a whole result (a :class:`~orchestrator.cosim.results.RunResult`)."""
+    metrics = RideMetrics(n_wheels, n_seats, start)
+    names = result.names()
+    metrics.start(names)
+    table = np.column_stack([result[n] for n in names]) if names else np.empty((len(result.time), 0))
+    for t, row in zip(result.time.tolist(), table):
+        metrics.add(t, row)
+    return metrics.figures()
+
+
 class RideMetrics:
     """Ride comfort and road holding of a run, from its recorded samples (a recorder consumer:
     :meth:`start` with the signal names, :meth:`add` each sample, :meth:`figures` at the end)."""

@@ -361,6 +361,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
         # it must see the pose of the communication point, or that prediction would count twice.
         connections += [_connect(CHASSIS, chassis[p], TERRAIN, terrain[p], predictor="hold") for p in POSE]
         connections += [_connect(TERRAIN, terrain[g], CHASSIS, chassis[g]) for g in GRADE_INPUTS]
+        signals += [_signal(f"terrain.{p}", TERRAIN, terrain[p]) for p in (*GRADE_INPUTS, "ground_z") if p in terrain]
     if spec.suspension is not None:
         # the controller commands from the speeds of the communication point, held over the step
         controller = ports[SUSPENSION]
@@ -370,7 +371,6 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             connections.append(_connect(name, ports[name]["vz_unsprung"], SUSPENSION, controller[f"{name}.vz_unsprung"], predictor="hold"))
             connections.append(_connect(SUSPENSION, controller[f"{name}.damping"], name, ports[name]["damping"]))
             signals.append(_signal(f"{name}.damping", SUSPENSION, controller[f"{name}.damping"]))
-        signals += [_signal(f"terrain.{p}", TERRAIN, terrain[p]) for p in (*GRADE_INPUTS, "ground_z") if p in terrain]
     # the driver extrapolates the rates to mid-step itself, and its continuous outputs are
     # predicted over the step where they are used (driver_fmu.fmu)
     connections += [_connect(CHASSIS, chassis[c], DRIVER, ports[DRIVER][c], predictor="hold") for c in inputs.closed_loop]
