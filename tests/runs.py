@@ -72,3 +72,15 @@ values = [1.0]
 times = [0.0, 0.5]
 values_deg = [0.0, 5.0]
 """
+
+
+def run_named(name: str, out: Path, fmu_dir: Path, *, reference: bool = False, n_wheels: int | None = None, **changes):
+    """``scenarios/<name>.toml`` with ``changes`` to its fields, run into ``out``: (outcome, its results.csv)."""
+    import dataclasses
+
+    from orchestrator.apps.runner import run_scenario
+
+    scenario = dataclasses.replace(load_scenario(SCENARIO_DIR / f"{name}.toml", n_wheels=n_wheels), **changes)
+    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False, log=lambda *a: None)
+    assert outcome.status == "ok", outcome.reason
+    return outcome, RunResult.from_file(out / "results.csv")

@@ -2,31 +2,18 @@
 place, skid steering on the yaw-rate hold, pure pursuit through a slalom and the 90 deg turn,
 the monolithic reference, and bad input."""
 
-import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from orchestrator.apps.cli import main
-from orchestrator.apps.runner import run_scenario
-from orchestrator.apps.scenario import load_scenario
-from orchestrator.cosim.results import RunResult
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
-
-
-def _run(name: str, out: Path, fmu_dir: Path, *, reference: bool = False, n_wheels: int | None = None, **changes):
-    scenario = load_scenario(SCENARIOS / f"{name}.toml", n_wheels=n_wheels)
-    scenario = dataclasses.replace(scenario, **changes)
-    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False, log=lambda *a: None)
-    assert outcome.status == "ok", outcome.reason
-    return outcome, RunResult.from_file(out / "results.csv")
+from .runs import run_named
 
 
 def test_point_turn_rotates_90_deg_in_place(fmu_dir, tmp_path):
-    outcome, r = _run("point_turn", tmp_path / "run", fmu_dir)
+    outcome, r = run_named("point_turn", tmp_path / "run", fmu_dir)
     assert math.degrees(r["chassis.yaw"][-1]) == pytest.approx(90.0, abs=0.5)
     assert float(np.max(np.hypot(r["chassis.X"], r["chassis.Y"]))) < 0.1
     # the two sides driven opposite: the left wheels back, the right ones forward
@@ -35,7 +22,7 @@ def test_point_turn_rotates_90_deg_in_place(fmu_dir, tmp_path):
 
 
 def test_skid_steering_holds_the_commanded_yaw_rate(fmu_dir, tmp_path):
-    outcome, r = _run("skid_turn", tmp_path / "run", fmu_dir, duration=20.0)
+    outcome, r = run_named("skid_turn", tmp_path / "run", fmu_dir, duration=20.0)
     steady = r.time > 15.0
     assert float(np.mean(r["chassis.yaw_rate"][steady])) == pytest.approx(math.radians(3.0), rel=0.05)
     assert float(np.mean(r["chassis.vx"][steady])) == pytest.approx(5.0 / 3.6, rel=0.01)
@@ -47,7 +34,7 @@ def test_skid_steering_holds_the_commanded_yaw_rate(fmu_dir, tmp_path):
 
 
 def test_slalom_path_is_followed_within_a_third_of_a_metre(fmu_dir, tmp_path):
-    outcome, r = _run("slalom_path", tmp_path / "run", fmu_dir)
+    outcome, r = run_named("slalom_path", tmp_path / "run", fmu_dir)
     figures = outcome.summary["key_figures"]
     assert figures["cross_track_rms"] < 0.3
     # through every gate: X = 15, 30, ..., 75 m, alternately 2 m left and right
@@ -61,7 +48,7 @@ def test_slalom_path_is_followed_within_a_third_of_a_metre(fmu_dir, tmp_path):
 def test_skid_steering_costs_more_energy_than_ackermann_for_the_same_turn(fmu_dir, tmp_path):
     energy = {}
     for steering in ("ackermann", "skid"):
-        outcome, r = _run("turn_comparison", tmp_path / steering, fmu_dir, steering=steering)
+        outcome, r = run_named("turn_comparison", tmp_path / steering, fmu_dir, steering=steering)
         figures = outcome.summary["key_figures"]
         assert figures["final_heading_deg"] == pytest.approx(90.0, abs=2.0)
         assert figures["cross_track_rms"] < 0.3
@@ -72,8 +59,8 @@ def test_skid_steering_costs_more_energy_than_ackermann_for_the_same_turn(fmu_di
 @pytest.mark.slow
 @pytest.mark.parametrize("name, steering", [("turn_comparison", "ackermann"), ("turn_comparison", "skid"), ("point_turn", "point_turn")])
 def test_closed_loop_driver_against_the_reference(name, steering, fmu_dir, tmp_path):
-    _, ref = _run(name, tmp_path / "reference", fmu_dir, reference=True, steering=steering)
-    _, co = _run(name, tmp_path / "cosim", fmu_dir, steering=steering)
+    _, ref = run_named(name, tmp_path / "reference", fmu_dir, reference=True, steering=steering)
+    _, co = run_named(name, tmp_path / "cosim", fmu_dir, steering=steering)
     errors = {}
     for signal in ("chassis.X", "chassis.Y", "chassis.yaw"):
         expected = ref[signal]

@@ -22,15 +22,9 @@ from orchestrator.rover.vehicle import Rover
 from orchestrator.tools.compliance import FAIL, check_fmu
 from terrain_fmu.surface import Terrain
 
+from .runs import run_named
+
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
-
-
-def _run(name: str, out: Path, fmu_dir: Path, *, reference: bool = False, n_wheels: int | None = None, **changes):
-    scenario = load_scenario(SCENARIOS / f"{name}.toml", n_wheels=n_wheels)
-    scenario = dataclasses.replace(scenario, **changes)
-    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False, log=lambda *a: None)
-    assert outcome.status == "ok", outcome.reason
-    return outcome, RunResult.from_file(out / "results.csv")
 
 
 def test_level_terrain_unit_changes_nothing(fmu_dir):
@@ -46,7 +40,7 @@ def test_level_terrain_unit_changes_nothing(fmu_dir):
 
 @pytest.mark.parametrize("n", [4, 6, 8])
 def test_steady_climb_matches_the_static_analysis(n, fmu_dir, tmp_path):
-    outcome, r = _run("grade_climb", tmp_path, fmu_dir, n_wheels=n, duration=30.0)
+    outcome, r = run_named("grade_climb", tmp_path, fmu_dir, n_wheels=n, duration=30.0)
     grade = math.radians(8.0)
     rover = load_scenario(SCENARIOS / "grade_climb.toml", n_wheels=n).rover()
     ch = rover.chassis
@@ -69,8 +63,8 @@ def test_steady_climb_matches_the_static_analysis(n, fmu_dir, tmp_path):
 
 
 def _against_reference(name: str, fmu_dir: Path, tmp_path: Path, limit: float = 0.5) -> dict[str, float]:
-    _, ref = _run(name, tmp_path / "reference", fmu_dir, reference=True)
-    _, co = _run(name, tmp_path / "cosim", fmu_dir)
+    _, ref = run_named(name, tmp_path / "reference", fmu_dir, reference=True)
+    _, co = run_named(name, tmp_path / "cosim", fmu_dir)
     errors = {}
     for signal in ("chassis.X", "chassis.vx", "chassis.pitch"):
         expected = ref[signal]
@@ -82,7 +76,7 @@ def _against_reference(name: str, fmu_dir: Path, tmp_path: Path, limit: float = 
 
 def test_step_obstacle_against_the_reference(fmu_dir, tmp_path):
     _against_reference("step_obstacle", fmu_dir, tmp_path)
-    outcome, r = _run("step_obstacle", tmp_path / "again", fmu_dir)
+    outcome, r = run_named("step_obstacle", tmp_path / "again", fmu_dir)
     loads = np.array([r[f"wheel{i}.wheel_load"] for i in range(1, 7)])
     assert np.all(np.isfinite(loads))
     # the wheels meet the 0.15 m step at up to about 2.2 times their static load (docs/terrain.md)
@@ -146,7 +140,7 @@ def test_beyond_the_soil_limit_the_rover_stalls_and_says_so(fmu_dir, tmp_path):
 
 
 def test_crater_field_runs_through_at_the_default_step(fmu_dir, tmp_path):
-    outcome, r = _run("crater_field", tmp_path, fmu_dir, duration=20.0)
+    outcome, r = run_named("crater_field", tmp_path, fmu_dir, duration=20.0)
     assert outcome.summary["step_size"] == 0.005
     assert np.ptp(r["terrain.ground_z"]) > 0.05  # it did meet the craters
     assert all(np.all(np.isfinite(r[name])) for name in r.names())

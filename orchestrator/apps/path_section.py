@@ -52,15 +52,7 @@ def read_path(table: Table) -> tuple[Path, float] | None:
     if table.has("points") == table.has("file"):
         raise table.error("points", "expected the waypoints as points = [[X, Y], ...] or as file = \"path.csv\" (one of them)")
     if table.has("points"):
-        raw = table.raw("points")
-        if not isinstance(raw, list):
-            raise table.error("points", f"expected a list of [X, Y] pairs, got {raw!r}")
-        points = []
-        for i, p in enumerate(raw):
-            if (not isinstance(p, list) or len(p) != 2
-                    or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p)):
-                raise ScenarioError(table.file, f"{table.key('points')}[{i}]", f"expected a pair of finite numbers [X, Y], got {p!r}")
-            points.append((float(p[0]), float(p[1])))
+        points = table.vectors("points", 2, "a pair of finite numbers [X, Y]", count=(0, 1 << 30))
         key = table.key("points")
     else:
         name = table.string("file", required=True)

@@ -378,15 +378,7 @@ def _ride(table: Table, duration: float) -> tuple[tuple[tuple[float, float, floa
     if not table.has("seats"):
         table.done()
         return DEFAULT_SEATS[:2], start
-    raw = table.raw("seats")
-    if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_SEATS:
-        raise table.error("seats", f"expected a list of 1 to {MAX_SEATS} seats [x, y, z], got {raw!r}")
-    seats = []
-    for i, seat in enumerate(raw):
-        if (not isinstance(seat, list) or len(seat) != 3
-                or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in seat)):
-            raise ScenarioError(table.file, f"{table.key('seats')}[{i}]", f"expected a seat position [x, y, z] in m, got {seat!r}")
-        seats.append((float(seat[0]), float(seat[1]), float(seat[2])))
+    seats = table.vectors("seats", 3, "a seat position [x, y, z] in m", count=(1, MAX_SEATS))
     table.done()
     return tuple(seats), start
 

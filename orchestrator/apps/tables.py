@@ -134,6 +134,20 @@ class Table:
             raise self.error(name, f"expected a list of {size} numbers, got {len(values)}")
         return tuple(values)
 
+    def vectors(self, name: str, size: int, what: str, *, count: tuple[int, int] = (1, 1 << 30)) -> list[tuple[float, ...]]:
+        """A list of ``count[0]`` to ``count[1]`` lists of ``size`` finite numbers (``what`` names one in errors)."""
+        raw = self.raw(name)
+        if not isinstance(raw, list) or not count[0] <= len(raw) <= count[1]:
+            many = f"{count[0]} to {count[1]} of" if count[1] < 1 << 30 else "any number of"
+            raise self.error(name, f"expected a list of {many} {what}, got {raw!r}")
+        out = []
+        for i, v in enumerate(raw):
+            if (not isinstance(v, list) or len(v) != size
+                    or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in v)):
+                raise ScenarioError(self.file, f"{self.key(name)}[{i}]", f"expected {what}, got {v!r}")
+            out.append(tuple(float(c) for c in v))
+        return out
+
     def done(self) -> None:
         unknown = sorted(set(self.data) - self.seen)
         if unknown:

@@ -11,7 +11,7 @@ loop from start to stop.
 
 from .execution import Execution, ExecutionState
 from .manipulators import InputOverride, ParameterEvent, ParameterEvents
-from .observers import CsvRecorder, Progress, Recorder, SignalError, SignalGuard
+from .observers import CsvRecorder, Progress, Recorder, SignalError, SignalGuard, replay
 from .results import RunResult
 from .run import CoSimulationError, RunawayError, simulate
 from .system import Bound, ConfigurationError, Connection, Signal, System, Unit
@@ -19,5 +19,5 @@ from .system import Bound, ConfigurationError, Connection, Signal, System, Unit
 __all__ = [
     "Bound", "ConfigurationError", "Connection", "CoSimulationError", "CsvRecorder", "Execution", "ExecutionState", "InputOverride",
     "ParameterEvent", "ParameterEvents", "Progress", "Recorder", "RunResult", "RunawayError", "Signal", "SignalError", "SignalGuard",
-    "System", "Unit", "simulate",
+    "System", "Unit", "replay", "simulate",
 ]

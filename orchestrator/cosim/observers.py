@@ -240,3 +240,13 @@ class Progress:
 
     def close(self) -> None:
         self.bar.close()
+
+
+def replay(result: RunResult, consumer) -> None:
+    """Hand a whole result to a recorder consumer (``start(names)``, then ``add(t, row)`` per
+    sample), as a run would have as it went."""
+    names = result.names()
+    consumer.start(names)
+    table = np.column_stack([result[n] for n in names]) if names else np.empty((len(result.time), 0))
+    for t, row in zip(result.time.tolist(), table):
+        consumer.add(t, row)

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..cosim.observers import replay
 from ..cosim.results import RunResult
 
 _BLOCK = 1024  # samples folded in at a time
@@ -238,9 +239,5 @@ def _circle_radius(normal: np.ndarray) -> float | None:
 def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:
     """The :class:`KeyFigures` of a whole result."""
     acc = KeyFigures(n_wheels)
-    names = result.names()
-    acc.start(names)
-    table = np.column_stack([result[n] for n in names]) if names else np.empty((len(result.time), 0))
-    for t, row in zip(result.time.tolist(), table):
-        acc.add(t, row)
+    replay(result, acc)
     return acc.figures()

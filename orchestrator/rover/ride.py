@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from ..cosim.observers import replay
+
 _Q_BUTTERWORTH = 1.0 / math.sqrt(2.0)
 MAX_SAMPLE_INTERVAL = 0.01  # [s]: coarser samples cannot carry W_k's band (4-16 Hz)
 _BLOCK = 1024
@@ -97,11 +99,7 @@ def weighting_sos(w: Weighting, sample_rate: float) -> np.ndarray:
 def ride_figures(result, n_wheels: int, n_seats: int, start: float = 0.0) -> tuple[dict[str, float], str | None]:
     """The :class:`RideMetrics` of a whole result (a :class:`~orchestrator.cosim.results.RunResult`)."""
     metrics = RideMetrics(n_wheels, n_seats, start)
-    names = result.names()
-    metrics.start(names)
-    table = np.column_stack([result[n] for n in names]) if names else np.empty((len(result.time), 0))
-    for t, row in zip(result.time.tolist(), table):
-        metrics.add(t, row)
+    replay(result, metrics)
     return metrics.figures()
 
 
