@@ -51,6 +51,9 @@ class PortSlave(Fmi2Slave):
             )
         self._getters = [v.getter for v in self.vars.values()]
         self._setters = [v.setter or self._read_only(v.name) for v in self.vars.values()]
+        self._names = [v.name for v in self.vars.values()]
+        self._types = [{Integer: "Integer", String: "String"}.get(type(v), "Real") for v in self.vars.values()]
+        self._by_type = {kind: frozenset(vr for vr, t in enumerate(self._types) if t == kind) for kind in ("Real", "Integer", "Boolean", "String")}
 
     @staticmethod
     def _read_only(name: str) -> Callable[[float], None]:
@@ -59,37 +62,76 @@ class PortSlave(Fmi2Slave):
 
         return refuse
 
-    # pythonfmu's own get_real/set_real look every variable up and check its
-    # type on each call; the port table fixes both, so index straight in.
+    # pythonfmu's own getters and setters look every variable up and check its
+    # type on each call; the port table fixes both, so the checks are one set
+    # test per call and the values are indexed straight in.
     #
-    # No exception may leave these methods: pythonfmu 0.7.0's C++ error path
-    # corrupts reference counts (the process crashes later, in the garbage
-    # collector). A failure is logged with status Error instead; getters then
-    # return NaN and do_step returns False, which the master reports.
-    def get_string(self, vrs: list[int]) -> list[str]:
-        getters = self._getters
-        return [getters[vr]() for vr in vrs]
+    # No exception may leave these methods: pythonfmu 0.7.0 turns any Python
+    # exception into fmi2Fatal, and its C++ error path corrupts reference counts
+    # (the process crashes later, in the garbage collector). It has no way for
+    # Python to return fmi2Error either. So a failure, a wrong type or an unknown
+    # value reference is logged with status Error, naming the variable; getters
+    # return NaN, 0, False or "", setters change nothing, and the unit
+    # refuses its next step (do_step returns False: fmi2Discard), which the
+    # master reports.
+    def _typed(self, call: str, kind: str, vrs: list[int]) -> bool:
+        """Whether every value reference in ``vrs`` is a variable of type ``kind``; logs the others."""
+        if self._by_type[kind].issuperset(vrs):
+            return True
+        for vr in vrs:
+            if vr not in self._by_type[kind]:
+                what = (f"{self._names[vr]!r} is of type {self._types[vr]}" if 0 <= vr < len(self._names)
+                        else f"value reference {vr} is no variable of this FMU")
+                self._refuse(f"fmi2{call}: {what}, not {kind}")
+        return False
 
-    def set_string(self, vrs: list[int], values: list[str]) -> None:
-        setters = self._setters
-        for vr, value in zip(vrs, values):
-            setters[vr](value)
+    def _refuse(self, message: str) -> None:
+        self._failed = True
+        self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
 
-    def get_real(self, vrs: list[int]) -> list[float]:
+    def _get(self, call: str, kind: str, vrs: list[int], missing: Any) -> list[Any]:
+        if not self._typed(call, kind, vrs):
+            return [missing] * len(vrs)
         getters = self._getters
         try:
             return [getters[vr]() for vr in vrs]
         except Exception as exc:
-            self._fail("get_real", exc)
-            return [math.nan] * len(vrs)
+            self._fail(call, exc)
+            return [missing] * len(vrs)
 
-    def set_real(self, vrs: list[int], values: list[float]) -> None:
+    def _set(self, call: str, kind: str, vrs: list[int], values: list[Any]) -> None:
+        if not self._typed(call, kind, vrs):
+            return  # a call naming a wrong variable changes nothing
         setters = self._setters
         try:
             for vr, value in zip(vrs, values):
                 setters[vr](value)
         except Exception as exc:
-            self._fail("set_real", exc)
+            self._fail(call, exc)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        return self._get("GetReal", "Real", vrs, math.nan)
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        self._set("SetReal", "Real", vrs, values)
+
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        return self._get("GetInteger", "Integer", vrs, 0)
+
+    def set_integer(self, vrs: list[int], values: list[int]) -> None:
+        self._set("SetInteger", "Integer", vrs, values)
+
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        return self._get("GetBoolean", "Boolean", vrs, False)
+
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        self._set("SetBoolean", "Boolean", vrs, values)
+
+    def get_string(self, vrs: list[int]) -> list[str]:
+        return self._get("GetString", "String", vrs, "")
+
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        self._set("SetString", "String", vrs, values)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failed:

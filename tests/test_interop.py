@@ -14,7 +14,7 @@ from fmpy import read_model_description
 
 from orchestrator.apps.cli import main
 from orchestrator.apps.export import SSD, export_ssp
-from orchestrator.tools.compliance import DYNAMIC_CHECKS, check_fmu
+from orchestrator.tools.compliance import DYNAMIC_CHECKS, FAIL, PASS, WARN, check_fmu
 from orchestrator.tools.host import libpython
 
 from .runs import SCENARIO_DIR, cosim
@@ -140,3 +140,59 @@ def test_a_c_host_runs_the_wheel_fmu_through_host_run(fmu_dir, tmp_path):
     done = subprocess.run(["rover-cosim", "host-run", "--", *args], capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
     assert float(done.stdout.strip()) == pytest.approx(200.0 / 0.5, rel=1e-9)  # steady slip: T = r F_x,gross
+
+
+@pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule", "Terrain", "SuspensionController"])
+def test_wrong_type_access_through_the_raw_api_never_crashes(name, fmu_dir):
+    """Every getter and setter with every wrong type and an unknown value reference: the process
+    survives, each call is logged as an error naming the variable, and the unit refuses its next
+    step (fmi2Discard). pythonfmu 0.7.0 gives Python no way to return fmi2Error itself: the calls
+    return fmi2OK (docs/interop.md)."""
+    import json
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "tests.third_party.misuse", str(fmu_dir / f"{name}.fmu")], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parent.parent, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    rows = [json.loads(line) for line in run.stdout.splitlines()]
+    calls, step = rows[:-1], rows[-1]
+    assert len(calls) >= 12 and step == {"call": "fmi2DoStep", "status": 2}
+    for row in calls:
+        assert row["status"] == 0 and len(row["logged"]) == 1, row
+        expected = "is no variable of this FMU" if row["variable"] == "<unknown>" else f"'{row['variable']}' is of type {row['type']}"
+        assert row["call"] in row["logged"][0] and expected in row["logged"][0], row
+
+
+def test_a_refused_zero_length_step_is_a_warning_for_fmi_2(tmp_path):
+    from .third_party.toy_units import build_toy_units
+
+    build_toy_units(tmp_path)
+    checks = {c.name: c for c in check_fmu(tmp_path / "StrictMass.fmu")}
+    assert checks["zero-length step"].status == WARN and "FMI 2.0 allows it" in checks["zero-length step"].reason
+    assert {c.name: c for c in check_fmu(tmp_path / "Mass.fmu")}["zero-length step"].status == PASS
+
+
+FCC_OUTPUT = """[INFO][FMUCHK] FMI compliance checker Test [FMILibrary: Test] build date: Jan  1 2024
+[INFO][FMUCHK] Simulation finished successfully at time 1
+FMU check summary:
+FMU reported:
+\t{fmu} warning(s) and error(s)
+Checker reported:
+\t{warnings} Warning(s)
+\t{errors} Error(s)
+"""
+
+
+@pytest.mark.parametrize("fmu, warnings, errors, status", [(0, 0, 0, PASS), (2, 0, 0, FAIL), (0, 1, 0, FAIL), (0, 0, 3, FAIL)])
+def test_both_compliance_checker_counts_are_read(fmu, warnings, errors, status, tmp_path, monkeypatch):
+    import subprocess
+
+    from orchestrator.tools import compliance
+
+    monkeypatch.setattr(compliance.shutil, "which", lambda name: "/opt/fcc/fmuCheck.linux64" if name.startswith("fmuCheck") else None)
+    text = FCC_OUTPUT.format(fmu=fmu, warnings=warnings, errors=errors)
+    monkeypatch.setattr(compliance.subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 0, text, ""))
+    check = compliance._fmucheck(tmp_path / "x.fmu")
+    assert check.status == status, check
+    assert f"checker {warnings} warning(s), {errors} error(s); FMU {fmu} warning(s) and error(s)" in check.reason

@@ -120,7 +120,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     from ..rover.spec import default_fmu_dir
-    from ..tools.compliance import PASS, SKIP, as_json, check_fmu, format_checks
+    from ..tools.compliance import PASS, SKIP, WARN, as_json, check_fmu, format_checks
     from .runner import ensure_fmus
 
     paths = [Path(p) for p in args.fmus]
@@ -130,7 +130,7 @@ def _check(args: argparse.Namespace) -> int:
         paths = sorted(folder.glob("*.fmu"))
     results = {p: check_fmu(p) for p in paths}
     print(as_json(results) if args.json else "\n".join(format_checks(p, c) for p, c in results.items()))
-    return 0 if all(c.status in (PASS, SKIP) for checks in results.values() for c in checks) else 1
+    return 0 if all(c.status in (PASS, SKIP, WARN) for checks in results.values() for c in checks) else 1
 
 
 def _host_env(args: argparse.Namespace) -> int:

@@ -25,7 +25,7 @@ from pathlib import Path
 from ..fmi import FmuError, FmuFile, instantiate, real_array, vr_array
 from .host import host_environment
 
-PASS, FAIL, SKIP = "pass", "fail", "skip"
+PASS, FAIL, SKIP, WARN = "pass", "fail", "skip", "warn"  # a warning is information: it does not fail the FMU
 DYNAMIC_CHECKS = ("smoke co-simulation", "state round trip", "state serialization", "reset", "two instances", "zero-length step", "large step")
 
 
@@ -179,7 +179,13 @@ def _child(path: str) -> list[Check]:
         values = real_array([0.0] * len(outputs))
         inst.get_real(out_vrs, values)
         before = values[:]
-        inst.do_step(0.005, 0.0)
+        try:
+            inst.do_step(0.005, 0.0)
+        except Exception as exc:
+            inst.terminate_and_free()
+            if fmu.fmi_version.startswith("2"):  # FMI 2.0 lets an FMU require communicationStepSize > 0
+                return WARN, f"refused ({type(exc).__name__}: {exc}); FMI 2.0 allows it, some masters step by 0 to settle events"
+            raise
         inst.get_real(out_vrs, values)
         inst.terminate_and_free()
         return (PASS, "accepted; outputs unchanged") if values[:] == before else (FAIL, "a zero-length step changed the outputs")
@@ -203,11 +209,14 @@ def _fmucheck(path: Path) -> Check | None:
         return None
     done = subprocess.run([exe, "-h", "0.001", "-s", "1", str(path)], capture_output=True, text=True, timeout=300, env=host_environment())
     text = done.stdout + done.stderr
-    counts = {k.lower(): int(v) for v, k in re.findall(r"(\d+)\s+(Warning|Error)\(s\)", text)}
-    warnings, errors = counts.get("warning", -1), counts.get("error", -1)
-    if done.returncode == 0 and errors == 0 and warnings == 0:
-        return Check("FMI Compliance Checker", PASS, f"{Path(exe).name}: 0 warnings, 0 errors")
-    return Check("FMI Compliance Checker", FAIL, f"{Path(exe).name}: exit {done.returncode}, {warnings} warning(s), {errors} error(s)")
+    checker = re.search(r"Checker reported:?\s*(\d+)\s+warning\(s\),?\s*(\d+)\s+error\(s\)", text, re.IGNORECASE)
+    reported = re.search(r"FMU reported:?\s*(\d+)\s+warning\(s\)\s+and\s+error\(s\)", text, re.IGNORECASE)
+    warnings, errors = (checker.group(1), checker.group(2)) if checker else ("?", "?")  # "?": the checker printed no count
+    by_fmu = reported.group(1) if reported else "?"
+    summary = (f"{Path(exe).name}: exit {done.returncode}; checker {warnings} warning(s), {errors} error(s);"
+               f" FMU {by_fmu} warning(s) and error(s)")
+    ok = done.returncode == 0 and warnings == errors == by_fmu == "0"
+    return Check("FMI Compliance Checker", PASS if ok else FAIL, summary)
 
 
 def _xsd_check(path: Path) -> Check | None:
