@@ -232,3 +232,17 @@ def test_fmus_run_without_the_project_importable(fmu_dir, tmp_path):
     """)
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stdout + done.stderr
+
+
+@pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule", "Terrain", "SuspensionController"])
+def test_initial_unknowns_list_their_true_dependencies(name, fmu_dir):
+    """At initialization an output depends on the inputs it depends on while stepping and on the
+    parameters, never on every input (a host would suspect algebraic loops through them)."""
+    root = model_description(fmu_dir / f"{name}.fmu")
+    variables = root.find("ModelVariables").findall("ScalarVariable")
+    parameters = {str(i) for i, sv in enumerate(variables, start=1) if sv.get("causality") == "parameter"}
+    stepping = {u.get("index"): set(u.get("dependencies").split()) for u in root.find("ModelStructure/Outputs")}
+    initial = {u.get("index"): set(u.get("dependencies").split()) for u in root.find("ModelStructure/InitialUnknowns")}
+    assert initial.keys() == stepping.keys()
+    for index, deps in initial.items():
+        assert deps == stepping[index] | parameters

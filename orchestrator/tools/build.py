@@ -190,6 +190,7 @@ def complete_model_description(xml: bytes, ports: list[Port], kind: UnitKind, di
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
+    parameter_indices = {index_of[p.name] for p in ports if p.causality == "parameter"}
     outputs_node = ET.SubElement(structure, "Outputs")
     initial_node = ET.SubElement(structure, "InitialUnknowns")
     for port in ports:
@@ -197,8 +198,10 @@ def complete_model_description(xml: bytes, ports: list[Port], kind: UnitKind, di
             continue
         deps = " ".join(str(index_of[d]) for d in port.depends_on)
         ET.SubElement(outputs_node, "Unknown", index=str(index_of[port.name]), dependencies=deps)
-        # at initialization an output may depend on any parameter or start value
-        ET.SubElement(initial_node, "Unknown", index=str(index_of[port.name]))
+        # at initialization an output depends on the inputs it depends on while stepping and on the
+        # parameters; listing them keeps a host from suspecting loops through every input
+        initial = sorted({index_of[d] for d in port.depends_on} | parameter_indices)
+        ET.SubElement(initial_node, "Unknown", index=str(index_of[port.name]), dependencies=" ".join(map(str, initial)))
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
