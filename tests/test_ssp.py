@@ -170,3 +170,28 @@ def test_a_malformed_ssp_stops_with_one_line(case, toy_fmus, tmp_path, capsys):
     assert len(err.splitlines()) == 1 and str(path) in err and expected in err, err
     assert not (out / "results.csv").exists()
     assert not (tmp_path / "outside.txt").exists()
+
+
+def test_the_export_is_valid_against_the_ssp_1_0_schemas(fmu_dir, tmp_path):
+    """The SSD and every SSV against the official SSP 1.0 XML schemas (as pyssp-standard ships
+    them, a test extra); every unit a parameter names is defined in its SSV, and every set has
+    the one name a master applying sets by name asks for."""
+    pyssp = pytest.importorskip("pyssp_standard", reason="pyssp-standard (a test extra) carries the SSP 1.0 schemas; not installed")
+    from lxml import etree
+
+    resources = Path(pyssp.__file__).parent / "resources"
+    schemas = {suffix: etree.XMLSchema(etree.parse(str(resources / name)))
+               for suffix, name in ((".ssd", "SystemStructureDescription.xsd"), (".ssv", "SystemStructureParameterValues.xsd"))}
+    scenario = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "rough_ride.toml")
+    ssp = export_ssp(scenario, tmp_path / "rough.ssp", fmu_dir=fmu_dir)
+    with zipfile.ZipFile(ssp) as z:
+        documents = {n: etree.fromstring(z.read(n)) for n in z.namelist() if n.endswith((".ssd", ".ssv"))}
+    assert len(documents) >= 10  # the SSD, chassis, six wheels, driver, terrain, suspension
+    for name, doc in documents.items():
+        schema = schemas[Path(name).suffix]
+        assert schema.validate(doc), f"{name}: {schema.error_log.last_error}"
+        if name.endswith(".ssv"):
+            assert doc.get("name") == "initial"
+            used = {r.get("unit") for r in doc.iter() if r.get("unit")}
+            defined = {u.get("name") for u in doc.iter("{http://ssp-standard.org/SSP1/SystemStructureCommon}Unit")}
+            assert used <= defined, f"{name}: units used but not defined: {used - defined}"

@@ -21,6 +21,9 @@ from ..fmi import Variable
 from .common import FMU_TYPE, OSP, ROVER, ROVER_ANNOTATION, SSC, SSD, SSV, q
 
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
+# Every component's parameter set carries this one name: a master that applies sets by name (Ecos:
+# init(parameter_set=...)) then applies all of them at once.
+PARAMETER_SET = "initial"
 
 
 def _value_attrs(var: Variable, value: object) -> tuple[str, dict[str, str]]:
@@ -37,14 +40,35 @@ def _value_attrs(var: Variable, value: object) -> tuple[str, dict[str, str]]:
     return "String", {"value": str(value)}
 
 
-def _parameter_set(name: str, parameters: list[tuple[Variable, object]]) -> bytes:
-    root = ET.Element(q(SSV, "ParameterSet"), version="1.0", name=name)
+def _parameter_set(unit: BoundUnit) -> bytes:
+    """A component's parameter values as an SSV file named :data:`PARAMETER_SET`, every unit it
+    names defined in it."""
+    root = ET.Element(q(SSV, "ParameterSet"), version="1.0", name=PARAMETER_SET, description=f"parameters of {unit.name}")
     params = ET.SubElement(root, q(SSV, "Parameters"))
-    for var, value in parameters:
+    symbols: set[str] = set()
+    for var, value in unit.parameters:
         kind, attrs = _value_attrs(var, value)
+        symbols.update([attrs["unit"]] if "unit" in attrs else [])
         ET.SubElement(ET.SubElement(params, q(SSV, "Parameter"), name=var.name), q(SSV, kind), attrs)
+    if symbols:
+        _units(ET.SubElement(root, q(SSV, "Units")), {symbol: unit for symbol in symbols})
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+def _units(parent: ET.Element, used_units: dict[str, BoundUnit]) -> None:
+    """``ssc:Unit`` definitions of ``used_units`` (symbol -> a unit whose FMU defines it)."""
+    for symbol in sorted(used_units):
+        definitions = {u.name: u for u in (used_units[symbol].fmu.model_description.unitDefinitions or [])}
+        base = definitions[symbol].baseUnit if symbol in definitions else None
+        attrs = {}
+        if base is not None:
+            attrs = {k: str(int(getattr(base, k))) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if int(getattr(base, k))}
+            if float(base.factor) != 1.0:
+                attrs["factor"] = repr(float(base.factor))
+            if float(base.offset) != 0.0:
+                attrs["offset"] = repr(float(base.offset))
+        ET.SubElement(ET.SubElement(parent, q(SSC, "Unit"), name=symbol), q(SSC, "BaseUnit"), attrs)
 
 
 def _connector(parent: ET.Element, var: Variable, kind: str, used_units: dict[str, BoundUnit], unit: BoundUnit) -> None:
@@ -89,7 +113,7 @@ def write_ssp(bound: BoundSystem, out: str | Path, *, name: str, description: st
         if unit.parameters:
             ssv = f"resources/{unit.name}.ssv"
             ET.SubElement(ET.SubElement(comp, q(SSD, "ParameterBindings")), q(SSD, "ParameterBinding"), source=ssv)
-            files[ssv] = _parameter_set(unit.name, unit.parameters)
+            files[ssv] = _parameter_set(unit)
 
     connections = ET.SubElement(system_el, q(SSD, "Connections"))
     for c in bound.connections:
@@ -114,18 +138,7 @@ def write_ssp(bound: BoundSystem, out: str | Path, *, name: str, description: st
             ET.SubElement(signals, q(ROVER, "Predictor"), name=c.connection.predictor, startElement=c.source.name,
                           startConnector=c.source_variable.name, endElement=c.target.name, endConnector=c.target_variable.name)
 
-    units_el = ET.SubElement(root, q(SSD, "Units"))
-    for symbol in sorted(used_units):
-        definitions = {u.name: u for u in (used_units[symbol].fmu.model_description.unitDefinitions or [])}
-        base = definitions[symbol].baseUnit if symbol in definitions else None
-        attrs = {}
-        if base is not None:
-            attrs = {k: str(int(getattr(base, k))) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if int(getattr(base, k))}
-            if float(base.factor) != 1.0:
-                attrs["factor"] = repr(float(base.factor))
-            if float(base.offset) != 0.0:
-                attrs["offset"] = repr(float(base.offset))
-        ET.SubElement(ET.SubElement(units_el, q(SSC, "Unit"), name=symbol), q(SSC, "BaseUnit"), attrs)
+    _units(ET.SubElement(root, q(SSD, "Units")), used_units)
     experiment = ET.SubElement(root, q(SSD, "DefaultExperiment"), startTime=repr(float(start_time)), stopTime=repr(float(stop_time)))
     osp = ET.SubElement(ET.SubElement(experiment, q(SSD, "Annotations")), q(SSC, "Annotation"), type="com.opensimulationplatform")
     ET.SubElement(ET.SubElement(osp, q(OSP, "Algorithm")), q(OSP, "FixedStepAlgorithm"), baseStepSize=repr(float(step_size)))
