@@ -54,42 +54,24 @@ def test_check_fails_cleanly_on_corrupted_and_foreign_fmus(tmp_path, fmu_dir):
     assert main(["check", str(erroring)]) == 1
 
 
-def _libcosim_run(ssp: Path, step: float, stop: float, names: list[str]) -> dict[str, np.ndarray]:
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-
-    log_output_level(CosimLogLevel.ERROR)
-    execution = CosimExecution.from_ssp_file(ssp_path=str(ssp), step_size=int(round(step * 1e9)))
-    chassis = execution.slave_index_from_instance_name("chassis")
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(chassis)}
-    observer = CosimObserver.create_time_series()
-    execution.add_observer(observer)
-    for name in names:
-        observer.start_time_series(chassis, refs[name], CosimVariableType.REAL)
-    assert execution.simulate_until(target_time=int(round(stop * 1e9)))
-    out = {}
-    for name in names:
-        times_ns, _steps, values = observer.time_series_real_samples(chassis, refs[name], from_step=0, sample_count=int(stop / step) + 10)
-        out["time"] = np.array(times_ns, dtype=float) * 1e-9
-        out[name] = np.array(values)
-    return out
-
-
-def test_exported_ssp_runs_in_libcosim_and_reproduces_the_maneuver(fmu_dir, tmp_path):
-    pytest.importorskip("libcosimpy")
+@pytest.mark.parametrize("master", ["libcosim", "ecos"])
+@pytest.mark.parametrize("n", [6, 8])
+def test_exported_ssp_runs_in_other_masters_as_exported(master, n, fmu_dir, tmp_path):
+    """libcosim (libcosimpy) and Ecos (ecospy) run the exported front steering as it is, within 1 %
+    of ours on X, Y, yaw."""
     from orchestrator.apps.scenario import load_scenario
 
-    scenario = load_scenario(SCENARIO_DIR / "front_steer.toml")
+    from .third_party import masters
+
+    scenario = load_scenario(SCENARIO_DIR / "front_steer.toml", n_wheels=n)
     ssp = export_ssp(scenario, tmp_path / "rover.ssp", fmu_dir=fmu_dir)
-    ours = cosim("front_steer", 6, fmu_dir)
-    theirs = _libcosim_run(ssp, scenario.step_size, scenario.duration, ["X", "Y", "yaw", "vx"])
-    for name in ("X", "Y", "yaw"):
-        ref = ours[f"chassis.{name}"]
-        other = np.interp(ours.time, theirs["time"], theirs[name])
-        assert np.abs(other - ref).max() < 0.01 * np.ptp(ref), name
-    assert theirs["Y"][-1] > 15.0  # the left-then-right turn happened in libcosim too
+    try:
+        theirs = getattr(masters, master)(ssp, scenario.step_size, scenario.duration)
+    except masters.NotInstalled as exc:
+        pytest.skip(f"{master} cannot run here: {exc}")
+    differences = masters.largest_difference(cosim("front_steer", n, fmu_dir), theirs)
+    assert max(differences.values()) < 1.0, differences
+    assert theirs["Y"][-1] > 15.0  # the left-then-right turn happened there too
 
 
 def test_ssp_archive_structure(fmu_dir, tmp_path):
