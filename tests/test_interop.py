@@ -129,7 +129,7 @@ def test_wrong_type_access_through_the_raw_api_never_crashes(name, fmu_dir):
     """Every getter and setter with every wrong type and an unknown value reference: the process
     survives, each call is logged as an error naming the variable, and the unit refuses its next
     step (fmi2Discard). pythonfmu 0.7.0 gives Python no way to return fmi2Error itself: the calls
-    return fmi2OK (docs/interop.md)."""
+    return fmi2OK (README, In other FMI tools)."""
     import json
     import subprocess
     import sys
