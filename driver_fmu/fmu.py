@@ -185,7 +185,7 @@ class DriverSchedule(PortSlave):
         yaw_hold = 0.0 if side == 0.0 else self._yaw_hold.torque(self._gains("yaw"), 0.0, t, self._yaw_rate_target(), v["yaw_rate"])
         return drive_torque(torque, share, speed_hold, v["torque_limit"], side, yaw_hold)
 
-    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
+    def setup_experiment(self, start_time: float, stop_time: float | None = None, tolerance: float | None = None) -> None:
         self._time = start_time
 
     def step(self, current_time: float, step_size: float) -> bool:

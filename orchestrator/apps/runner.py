@@ -25,7 +25,7 @@ from ..rover.static import format_static_table, static_table
 from ..rover.steering_figures import plot_steering_run
 from ..rover.terrain_figures import animate_run, plot_terrain_run
 from ..ssp import SspError, read_ssp
-from ..tools.build import build_fmus, fmus_up_to_date
+from ..tools.build import build_fmus, built_fmi_version, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
 
 
@@ -49,10 +49,12 @@ def versions() -> dict[str, str]:
 
 
 def ensure_fmus(fmu_dir: Path, log=print) -> None:
-    """Build the default FMUs into ``fmu_dir`` unless they are there and current."""
-    if not fmus_up_to_date(fmu_dir):
-        log(f"building the FMUs into {fmu_dir}/ ...")
-        build_fmus(fmu_dir)
+    """Build the default FMUs into ``fmu_dir`` unless they are there and current (in the FMI version
+    of those there: ``build-fmus --fmi-version 3 --out DIR`` and ``ROVER_COSIM_FMUS=DIR`` run FMI 3.0)."""
+    version = built_fmi_version(fmu_dir)
+    if not fmus_up_to_date(fmu_dir, version):
+        log(f"building the FMI {version}.0 FMUs into {fmu_dir}/ ...")
+        build_fmus(fmu_dir, version)
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:

@@ -270,7 +270,7 @@ class Fmi3Instance(Instance):
         self._call("fmi3SetBoolean", lambda: self._slave.setBoolean(vrs, values))
 
     def set_string(self, vrs: list[int], values: list[str]) -> None:
-        self._call("fmi3SetString", lambda: self._slave.setString(vrs, [v.encode("utf-8") for v in values]))
+        self._call("fmi3SetString", lambda: self._slave.setString(vrs, list(values)))
 
     def _call(self, function: str, call) -> None:
         try:

@@ -119,25 +119,30 @@ def _child(path: str) -> list[Check]:
     def restore_check(capability: bool, capability_name: str, serialize: bool):
         """Save the state after 20 steps, run 30 more, restore (through bytes if
         ``serialize``), run them again: the outputs must be bit-identical."""
-        if not (fmi2 and capability):
-            return SKIP, f"{capability_name} is false" if fmi2 else "FMI 3.0: not checked"
+        if not capability:
+            return SKIP, f"{capability_name} is false"
         inst = started("state")
         run(inst, 20)
         slave = inst._slave
-        state = slave.getFMUstate()
-        blob = slave.serializeFMUstate(state) if serialize else None
+        # fmpy names the calls after the standard: getFMUstate (FMI 2.0), getFMUState (FMI 3.0)
+        get, put, free, save, load = ((slave.getFMUstate, slave.setFMUstate, slave.freeFMUstate, slave.serializeFMUstate,
+                                       slave.deSerializeFMUstate) if fmi2 else
+                                      (slave.getFMUState, slave.setFMUState, slave.freeFMUState, slave.serializeFMUState,
+                                       slave.deserializeFMUState))
+        state = get()
+        blob = save(state) if serialize else None
         first = run(inst, 30, t0=0.02)
-        restored = slave.deSerializeFMUstate(blob) if serialize else state
-        slave.setFMUstate(restored)
+        restored = load(blob) if serialize else state
+        put(restored)
         again = run(inst, 30, t0=0.02)
-        slave.freeFMUstate(state)
+        free(state)
         if serialize:
-            slave.freeFMUstate(restored)
+            free(restored)
         inst.terminate_and_free()
         how = f"{len(blob)} bytes; bit-identical after deserializing" if serialize else "restore then 30 steps: bit-identical outputs"
         return (PASS, how) if first == again else (FAIL, "outputs after restoring the state differ")
 
-    def state_round_trip():
+    def state_round_trip():  # fmpy reads FMI 3.0's canGetAndSetFMUState into the same attribute
         return restore_check(cosim.canGetAndSetFMUstate, "canGetAndSetFMUstate", serialize=False)
 
     def serialization():
