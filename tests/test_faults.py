@@ -85,7 +85,7 @@ def test_every_instance_is_freed_after_a_failure(tmp_path, fmu_dir, monkeypatch)
 def test_an_exception_inside_a_python_unit(tmp_path, fmus_env):
     code, summary, result = _run(tmp_path, SHORT + '\n[units.wheel2.parameters]\n"soil.shear_modulus" = 0.0\n', fmus_env)
     assert code == 1 and summary["status"] == "failed"
-    assert summary["reason"].startswith("wheel2: Fx = nan at t = 0 s: not a finite number (the unit reported: wheel2: get_real failed: ")
+    assert summary["reason"].startswith("wheel2: Fx = nan at t = 0 s: not a finite number (the unit reported: wheel2: fmi2GetReal failed: ")
     assert "ZeroDivisionError: float division by zero" in summary["reason"]
     assert len(result.time) == 0
 
