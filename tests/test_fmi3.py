@@ -64,7 +64,8 @@ def _largest_difference(a, b) -> float:
     return max(float(np.max(np.abs(a[n] - b[n]))) / max(float(np.ptp(a[n])), 1e-300) for n in a.names())
 
 
-@pytest.mark.parametrize("name, mixed", [("front_steer", None), ("rough_ride", None), ("front_steer", ("chassis", "wheel2", "wheel5"))])
+@pytest.mark.parametrize("name, mixed", [("front_steer", None), pytest.param("rough_ride", None, marks=pytest.mark.slow),
+                                         ("front_steer", ("chassis", "wheel2", "wheel5"))])
 def test_fmi3_build_equals_the_fmi2_build(name, mixed, fmu_dir, fmu3_dir):
     """All units FMI 3.0, or some of them among FMI 2.0 units: every signal equal to 1e-12 of its range."""
     scenario = dataclasses.replace(load_scenario(SCENARIO_DIR / f"{name}.toml"), duration=3.0)

@@ -55,7 +55,7 @@ def test_check_fails_cleanly_on_corrupted_and_foreign_fmus(tmp_path, fmu_dir):
 
 
 @pytest.mark.parametrize("master", ["libcosim", "ecos"])
-@pytest.mark.parametrize("n", [6, 8])
+@pytest.mark.parametrize("n", [6, pytest.param(8, marks=pytest.mark.slow)])
 def test_exported_ssp_runs_in_other_masters_as_exported(master, n, fmu_dir, tmp_path):
     """libcosim (libcosimpy) and Ecos (ecospy) run the exported front steering as it is, within 1 %
     of ours on X, Y, yaw."""
