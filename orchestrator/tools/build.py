@@ -176,117 +176,108 @@ def _finish(raw: Path, target: Path, kind: UnitKind, digest: str, fmi_version: i
     tmp_target.replace(target)
 
 
-def complete_model_description(xml: bytes, ports: list[Port], kind: UnitKind, digest: str) -> bytes:
-    root = ET.fromstring(xml)
-    root.set("guid", "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest)) + "}")
+def _stamp(root: ET.Element, token: str, digest: str, tool: str) -> None:
+    """The reproducible header: the GUID (FMI 2.0) or instantiation token (FMI 3.0) from the digest."""
+    root.set(token, "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest)) + "}")
     root.attrib.pop("generationDateAndTime", None)
-    root.set("generationTool", f"rover-cosim build-fmus (pythonfmu {pythonfmu.__version__})")
+    root.set("generationTool", f"rover-cosim build-fmus ({tool})")
     root.set("version", digest[:12])
-    by_name = {p.name: p for p in ports}
 
-    variables = root.find("ModelVariables")
-    index_of: dict[str, int] = {}
-    used_units: set[str] = set()
-    for i, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        name = sv.get("name")
-        port = by_name[name]
-        index_of[name] = i
-        sv.set("description", port.description)
-        sv.set("variability", variability(port))
-        typed = sv[0]
-        if port.causality == "output":
-            sv.set("initial", "calculated")
-            typed.attrib.pop("start", None)
-        else:
-            sv.attrib.pop("initial", None)
-            if port.type == "String":
+
+def _complete_variable(variable: ET.Element, typed: ET.Element, port: Port, used_units: set[str]) -> None:
+    """Description, variability, initial, start and unit of one variable from its port row;
+    ``typed`` carries the start and unit (the type element in FMI 2.0, the variable in 3.0)."""
+    variable.set("description", port.description)
+    variable.set("variability", variability(port))
+    if port.causality == "output":
+        variable.set("initial", "calculated")
+        typed.attrib.pop("start", None)
+    else:
+        variable.attrib.pop("initial", None)
+        if port.type == "String":
+            if typed is variable:  # FMI 3.0: a String's start is a child element
+                for child in list(variable):
+                    variable.remove(child)
+                ET.SubElement(variable, "Start", value=str(port.start or ""))
+            else:
                 typed.set("start", str(port.start or ""))
-            elif port.start is not None:
-                typed.set("start", str(int(port.start)) if port.type == "Integer" else repr(float(port.start)))
-        if port.type == "Real" and port.unit != "1":
-            typed.set("unit", port.unit)
-            used_units.add(port.unit)
+        elif port.start is not None:
+            typed.set("start", str(int(port.start)) if port.type == "Integer" else repr(float(port.start)))
+    if port.type == "Real" and port.unit != "1":
+        typed.set("unit", port.unit)
+        used_units.add(port.unit)
 
+
+def _unit_definitions(root: ET.Element, used_units: set[str]) -> None:
+    """``UnitDefinitions`` of ``used_units`` after the CoSimulation element (replacing any)."""
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    if not used_units:
+        return
     units = ET.Element("UnitDefinitions")
     for symbol in sorted(used_units):
-        unit = ET.SubElement(units, "Unit", name=symbol)
-        ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[symbol].items()})
-    cosim = root.find("CoSimulation")
-    root.insert(list(root).index(cosim) + 1, units)
+        ET.SubElement(ET.SubElement(units, "Unit", name=symbol), "BaseUnit", {k: str(v) for k, v in BASE_UNITS[symbol].items()})
+    root.insert(list(root).index(root.find("CoSimulation")) + 1, units)
 
+
+def _dependencies(ports: list[Port], key: dict[str, int]) -> list[tuple[Port, list[int], list[int]]]:
+    """Per output: its index or value reference and those of the inputs it depends on while
+    stepping, and at initialization (those and every parameter: a host then suspects no loop
+    through the other inputs)."""
+    parameters = {key[p.name] for p in ports if p.causality == "parameter"}
+    rows = []
+    for port in ports:
+        if port.causality == "output":
+            stepping = [key[d] for d in port.depends_on]
+            rows.append((port, stepping, sorted(set(stepping) | parameters)))
+    return rows
+
+
+def complete_model_description(xml: bytes, ports: list[Port], kind: UnitKind, digest: str) -> bytes:
+    root = ET.fromstring(xml)
+    _stamp(root, "guid", digest, f"pythonfmu {pythonfmu.__version__}")
+    by_name = {p.name: p for p in ports}
+    index_of: dict[str, int] = {}
+    used_units: set[str] = set()
+    for i, sv in enumerate(root.find("ModelVariables").findall("ScalarVariable"), start=1):
+        index_of[sv.get("name")] = i
+        _complete_variable(sv, sv[0], by_name[sv.get("name")], used_units)
+    _unit_definitions(root, used_units)
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
-    parameter_indices = {index_of[p.name] for p in ports if p.causality == "parameter"}
     outputs_node = ET.SubElement(structure, "Outputs")
     initial_node = ET.SubElement(structure, "InitialUnknowns")
-    for port in ports:
-        if port.causality != "output":
-            continue
-        deps = " ".join(str(index_of[d]) for d in port.depends_on)
-        ET.SubElement(outputs_node, "Unknown", index=str(index_of[port.name]), dependencies=deps)
-        # at initialization an output depends on the inputs it depends on while stepping and on the
-        # parameters; listing them keeps a host from suspecting loops through every input
-        initial = sorted({index_of[d] for d in port.depends_on} | parameter_indices)
-        ET.SubElement(initial_node, "Unknown", index=str(index_of[port.name]), dependencies=" ".join(map(str, initial)))
+    for port, stepping, initial in _dependencies(ports, index_of):
+        index = str(index_of[port.name])
+        ET.SubElement(outputs_node, "Unknown", index=index, dependencies=" ".join(map(str, stepping)))
+        ET.SubElement(initial_node, "Unknown", index=index, dependencies=" ".join(map(str, initial)))
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
 
 def complete_model_description3(xml: bytes, ports: list[Port], kind: UnitKind, digest: str) -> bytes:
     """The FMI 3.0 model description pythonfmu3 wrote, completed as :func:`complete_model_description`
-    completes FMI 2.0's: units, descriptions, start values, and the true dependencies (by value
-    reference; the independent ``time`` is value reference 0)."""
+    completes FMI 2.0's; dependencies by value reference (the independent ``time`` is 0)."""
     import pythonfmu3
 
     root = ET.fromstring(xml)
-    root.set("instantiationToken", "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest)) + "}")
-    root.attrib.pop("generationDateAndTime", None)
-    root.set("generationTool", f"rover-cosim build-fmus (pythonfmu3 {pythonfmu3.__version__})")
-    root.set("version", digest[:12])
+    _stamp(root, "instantiationToken", digest, f"pythonfmu3 {pythonfmu3.__version__}")
     by_name = {p.name: p for p in ports}
-    variables = root.find("ModelVariables")
-    vr_of: dict[str, str] = {}
+    vr_of: dict[str, int] = {}
     used_units: set[str] = set()
-    for var in variables:
-        name = var.get("name")
-        vr_of[name] = var.get("valueReference")
-        port = by_name.get(name)
-        if port is None:
-            continue  # time
-        var.set("description", port.description)
-        var.set("variability", variability(port))
-        if port.causality == "output":
-            var.set("initial", "calculated")
-            var.attrib.pop("start", None)
-        else:
-            var.attrib.pop("initial", None)
-            if port.type == "String":
-                for child in list(var):
-                    var.remove(child)
-                ET.SubElement(var, "Start", value=str(port.start or ""))
-            elif port.start is not None:
-                var.set("start", str(int(port.start)) if port.type == "Integer" else repr(float(port.start)))
-        if port.type == "Real" and port.unit != "1":
-            var.set("unit", port.unit)
-            used_units.add(port.unit)
-    for old in root.findall("UnitDefinitions"):
-        root.remove(old)
-    if used_units:
-        units = ET.Element("UnitDefinitions")
-        for symbol in sorted(used_units):
-            ET.SubElement(ET.SubElement(units, "Unit", name=symbol), "BaseUnit", {k: str(v) for k, v in BASE_UNITS[symbol].items()})
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, units)
+    for var in root.find("ModelVariables"):
+        vr_of[var.get("name")] = int(var.get("valueReference"))
+        if var.get("name") in by_name:  # not time
+            _complete_variable(var, var, by_name[var.get("name")], used_units)
+    _unit_definitions(root, used_units)
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
-    parameters = {int(vr_of[p.name]) for p in ports if p.causality == "parameter"}
-    outputs = [p for p in ports if p.causality == "output"]
-    for p in outputs:
-        ET.SubElement(structure, "Output", valueReference=vr_of[p.name], dependencies=" ".join(vr_of[d] for d in p.depends_on))
-    for p in outputs:
-        initial = sorted({int(vr_of[d]) for d in p.depends_on} | parameters)
-        ET.SubElement(structure, "InitialUnknown", valueReference=vr_of[p.name], dependencies=" ".join(map(str, initial)))
+    rows = _dependencies(ports, vr_of)
+    for tag, column in (("Output", 1), ("InitialUnknown", 2)):
+        for row in rows:
+            ET.SubElement(structure, tag, valueReference=str(vr_of[row[0].name]), dependencies=" ".join(map(str, row[column])))
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
