@@ -19,7 +19,7 @@ Everything is evaluated from a start time on (the filters run from the first sam
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,7 +51,7 @@ W_K = Weighting(0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91)
 W_D = Weighting(0.4, 100.0, 2.0, 2.0, 0.63)
 
 
-def _sections(w: Weighting, warp) -> list[tuple[list[float], list[float]]]:
+def _sections(w: Weighting, warp: Callable[[float], float]) -> list[tuple[list[float], list[float]]]:
     """The weighting's analog second-order sections (numerator, denominator in descending powers
     of s), each corner angular frequency passed through ``warp``."""
     w1, w2, w3, w4 = (warp(2.0 * math.pi * f) for f in (w.f1, w.f2, w.f3, w.f4))
