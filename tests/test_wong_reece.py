@@ -1,0 +1,80 @@
+"""The Wong–Reece model of SPEC §10 as plain functions: the fixed rules against adaptive
+quadrature, the load balance, and its behaviour in slip."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import replace
+
+import pytest
+from scipy.integrate import IntegrationWarning, quad
+
+from wheel_fmu.soil import Soil
+from wheel_fmu.wong_reece import WongReece, angles, contact, integrals, stresses
+
+RADIUS, WIDTH = 0.5, 0.4
+LOAD = 1242.0  # [N] a 6-wheel rover's static wheel load
+
+
+def _adaptive(soil: Soil, sinkage: float, slip: float, model: WongReece) -> tuple[float, float, float]:
+    theta_f, theta_r, theta_m = angles(sinkage, slip, RADIUS, model)
+
+    def integral(kind: str) -> float:
+        def integrand(theta: float) -> float:
+            sigma, tau = stresses(theta, slip, RADIUS, WIDTH, soil, theta_f, theta_r, theta_m)
+            return {"W": sigma * math.cos(theta) + tau * math.sin(theta), "DP": tau * math.cos(theta) - sigma * math.sin(theta), "T": tau}[kind]
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IntegrationWarning)  # it reaches 1e-13 in all but the last digits
+            return sum(quad(integrand, a, b, epsabs=0.0, epsrel=1e-13, limit=400)[0] for a, b in ((theta_r, theta_m), (theta_m, theta_f)))
+
+    return RADIUS * WIDTH * integral("W"), RADIUS * WIDTH * integral("DP"), RADIUS * RADIUS * WIDTH * integral("T")
+
+
+@pytest.mark.parametrize("n", [0.6, 0.8, 1.0, 1.2])
+@pytest.mark.parametrize("rebound", [0.0, 0.3])
+def test_the_fixed_rules_agree_with_adaptive_quadrature(n, rebound):
+    soil, model = replace(Soil(), n=n), WongReece(rebound=rebound)
+    for sinkage in (0.005, 0.04, 0.2):
+        for slip in (-1.0, -0.2, 0.0, 0.05, 0.3, 1.0):
+            fixed = integrals(sinkage, slip, RADIUS, WIDTH, soil, model)
+            for got, expected in zip((fixed.wheel_load, fixed.drawbar_pull, fixed.torque), _adaptive(soil, sinkage, slip, model)):
+                assert got == pytest.approx(expected, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("slip", [-1.0, -0.3, 0.0, 0.2, 0.6, 1.0])
+def test_the_sinkage_carries_the_load(slip):
+    c = contact(LOAD, slip, RADIUS, WIDTH, Soil())
+    assert c.wheel_load == pytest.approx(LOAD, rel=1e-9)
+    assert 0.0 < c.sinkage < RADIUS and c.exit_angle <= c.max_stress_angle <= c.entry_angle
+    warm = contact(LOAD, slip, RADIUS, WIDTH, Soil(), guess=c.sinkage * 1.01)
+    assert warm.sinkage == pytest.approx(c.sinkage, rel=1e-8)
+
+
+def test_no_load_no_sinkage_and_a_buried_wheel():
+    assert contact(0.0, 0.5, RADIUS, WIDTH, Soil()).sinkage == 0.0
+    assert contact(-10.0, 0.5, RADIUS, WIDTH, Soil()).wheel_load == 0.0
+    buried = contact(1e9, 0.5, RADIUS, WIDTH, Soil())
+    assert buried.sinkage == RADIUS and buried.wheel_load < 1e9
+
+
+def test_behaviour_in_slip_on_the_default_soil():
+    """Measured on the defaults: a resistance at zero slip, pull and torque rising with slip to
+    s = 0.6 (the pull peaks near s = 0.9, 510 N, and falls 1 N to s = 1 as the wheel sinks); the
+    sinkage grows with slip from s = 0.15 on (below, the shear's vertical share lifts the wheel a
+    little: 39.36 mm at s = 0, 38.89 mm at 0.15, 42.75 mm at 1)."""
+    rows = [contact(LOAD, s / 20.0, RADIUS, WIDTH, Soil()) for s in range(21)]
+    assert rows[0].drawbar_pull < 0.0 < rows[2].drawbar_pull
+    pulls = [r.drawbar_pull for r in rows[:13]]
+    torques = [r.torque for r in rows]
+    assert pulls == sorted(pulls) and torques == sorted(torques)
+    sinkages = [r.sinkage for r in rows[3:]]
+    assert sinkages == sorted(sinkages)
+    braking = contact(LOAD, -0.5, RADIUS, WIDTH, Soil())
+    assert braking.drawbar_pull < rows[0].drawbar_pull and braking.torque < 0.0
+
+
+def test_bad_model_parameters():
+    with pytest.raises(ValueError, match="rebound"):
+        WongReece(rebound=1.5)

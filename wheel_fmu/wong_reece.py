@@ -1,0 +1,180 @@
+"""The Wong–Reece rigid-wheel model with slip sinkage (SPEC §10), as plain functions.
+
+Angles from the vertical below the axle, positive toward the entry side: entry
+θ_f = acos(1 − z/r), exit θ_r = −acos(1 − λz/r) (rebound ratio λ), maximum stress
+at θ_m = (c1 + c2 s) θ_f. Normal stress σ (Bekker, k = k_c/b + k_φ) rises from the
+entry to θ_m and falls, mirrored, to the exit; shear stress τ = (c + σ tan φ)(1 −
+e^(−|j|/K)) with the sign of the shear displacement j(θ) = r[(θ_f − θ) − (1 − s)(sin θ_f
+− sin θ)]. Over [θ_r, θ_f]:
+
+    W  = r b ∫ (σ cos θ + τ sin θ) dθ      vertical load
+    DP = r b ∫ (τ cos θ − σ sin θ) dθ      drawbar pull
+    T  = r² b ∫ τ dθ                        soil torque
+
+The integrals are fixed Gauss–Legendre rules of :data:`GAUSS_ORDER` points on each
+piece between θ_r, θ_m (the stress has a kink there), any reversal of the shear and θ_f,
+the nodes clustered at the pieces' ends, so a wheel step costs nearly the same at every
+state; tests hold them to adaptive quadrature within 1e-6 relative. The sinkage
+solves W(z, s) = wheel load (W grows with z), so it grows with slip.
+
+Standard library only; SI units as in :mod:`.soil` (the same :class:`~.soil.Soil`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from .soil import Soil
+
+GAUSS_ORDER = 16  # points per piece of the contact: within 2e-7 of a 400-point rule on the tests' grid
+
+
+def _gauss_legendre(order: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Nodes and weights on [-1, 1] (Newton on the Legendre polynomial from Chebyshev guesses)."""
+    nodes, weights = [], []
+    for i in range(1, order + 1):
+        x = math.cos(math.pi * (i - 0.25) / (order + 0.5))
+        for _ in range(100):
+            p0, p1 = 1.0, x
+            for k in range(2, order + 1):
+                p0, p1 = p1, ((2 * k - 1) * x * p1 - (k - 1) * p0) / k
+            derivative = order * (x * p1 - p0) / (x * x - 1.0)
+            step = p1 / derivative
+            x -= step
+            if abs(step) < 1e-16:
+                break
+        nodes.append(x)
+        weights.append(2.0 / ((1.0 - x * x) * derivative * derivative))
+    return tuple(nodes), tuple(weights)
+
+
+_NODES, _WEIGHTS = _gauss_legendre(GAUSS_ORDER)
+
+
+@dataclass(frozen=True)
+class WongReece:
+    """The model's own parameters: θ_m = (c1 + c2 s) θ_f (Ishigami et al. 2007) and the rebound ratio λ."""
+
+    c1: float = 0.4
+    c2: float = 0.15
+    rebound: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.rebound <= 1.0):
+            raise ValueError(f"the rebound ratio must lie in [0, 1], got {self.rebound}")
+
+
+class WheelSoil(NamedTuple):
+    """One contact state: angles [rad], load [N], drawbar pull [N], soil torque [N m]."""
+
+    sinkage: float
+    entry_angle: float
+    exit_angle: float
+    max_stress_angle: float
+    wheel_load: float
+    drawbar_pull: float
+    torque: float
+
+
+def angles(sinkage: float, slip: float, radius: float, model: WongReece) -> tuple[float, float, float]:
+    """(θ_f, θ_r, θ_m) at ``sinkage`` [m] and ``slip`` [-]; θ_m stays within [θ_r, θ_f]."""
+    z = min(max(sinkage, 0.0), radius)
+    theta_f = math.acos(1.0 - z / radius)
+    theta_r = -math.acos(1.0 - model.rebound * z / radius)
+    theta_m = min(max((model.c1 + model.c2 * slip) * theta_f, theta_r), theta_f)
+    return theta_f, theta_r, theta_m
+
+
+def stresses(theta: float, slip: float, radius: float, width: float, soil: Soil, theta_f: float, theta_r: float,
+             theta_m: float) -> tuple[float, float]:
+    """(σ, τ) [Pa] at angle ``theta``."""
+    k = soil.k_c / width + soil.k_phi
+    if theta >= theta_m:
+        equivalent = theta
+    else:  # the rear region maps onto the front one
+        equivalent = theta_f - (theta - theta_r) * (theta_f - theta_m) / (theta_m - theta_r)
+    base = math.cos(equivalent) - math.cos(theta_f)
+    sigma = k * radius ** soil.n * base ** soil.n if base > 0.0 else 0.0
+    j = radius * ((theta_f - theta) - (1.0 - slip) * (math.sin(theta_f) - math.sin(theta)))
+    tau = (soil.cohesion + sigma * math.tan(soil.friction_angle)) * (1.0 - math.exp(-abs(j) / soil.shear_modulus))
+    return sigma, math.copysign(tau, j)
+
+
+def _shear_reversals(slip: float, radius: float, theta_f: float, theta_r: float) -> list[float]:
+    """Angles inside (θ_r, θ_f) where the shear displacement j changes sign. For 0 <= s <= 1 it
+    never does (sin θ_f − sin θ <= θ_f − θ); braking or spinning past s = 1 can make it, and the
+    kink of |j| there would slow the rules down, so the integrals are split at it."""
+    if 0.0 <= slip <= 1.0:
+        return []
+
+    def j(theta: float) -> float:
+        return (theta_f - theta) - (1.0 - slip) * (math.sin(theta_f) - math.sin(theta))
+
+    grid = [theta_r + (theta_f - theta_r) * k / 32 for k in range(32)] + [theta_f - 1e-9 * max(theta_f - theta_r, 1e-12)]
+    roots = []
+    for a, b in zip(grid, grid[1:]):
+        ja, jb = j(a), j(b)
+        if ja == 0.0 or ja * jb >= 0.0:
+            continue
+        for _ in range(80):
+            m = 0.5 * (a + b)
+            if j(m) * ja > 0.0:
+                a, ja = m, j(m)
+            else:
+                b = m
+        roots.append(0.5 * (a + b))
+    return roots
+
+
+def integrals(sinkage: float, slip: float, radius: float, width: float, soil: Soil, model: WongReece = WongReece()) -> WheelSoil:
+    """W, DP and T at ``sinkage`` and ``slip`` by the fixed Gauss–Legendre rules."""
+    theta_f, theta_r, theta_m = angles(sinkage, slip, radius, model)
+    vertical = pull = shear = 0.0
+    edges = sorted({theta_r, theta_m, theta_f, *_shear_reversals(slip, radius, theta_f, theta_r)})
+    # θ = a + (b − a)(3u² − 2u³) on each piece clusters the nodes at both ends: σ vanishes like a
+    # power n of the distance to θ_f and θ_r, whose derivative is infinite there for n < 1
+    for a, b in zip(edges, edges[1:]):
+        span = b - a
+        for x, w in zip(_NODES, _WEIGHTS):
+            u = 0.5 * (x + 1.0)
+            theta = a + span * u * u * (3.0 - 2.0 * u)
+            weight = 3.0 * w * span * u * (1.0 - u)  # 0.5 (from [-1, 1] to [0, 1]) times dθ/du = 6 span u (1 − u)
+            sigma, tau = stresses(theta, slip, radius, width, soil, theta_f, theta_r, theta_m)
+            c, s = math.cos(theta), math.sin(theta)
+            vertical += weight * (sigma * c + tau * s)
+            pull += weight * (tau * c - sigma * s)
+            shear += weight * tau
+    return WheelSoil(min(max(sinkage, 0.0), radius), theta_f, theta_r, theta_m, radius * width * vertical, radius * width * pull,
+                     radius * radius * width * shear)
+
+
+def contact(wheel_load: float, slip: float, radius: float, width: float, soil: Soil, model: WongReece = WongReece(),
+            guess: float | None = None, tolerance: float = 1e-10) -> WheelSoil:
+    """The contact carrying ``wheel_load`` [N] at ``slip``: the sinkage solves W(z) = wheel_load,
+    by the secant method from ``guess`` (a warm start: the sinkage of the step before) kept inside
+    a bracket; no load, no sinkage. Beyond a sinkage of the radius the wheel is buried: z = r."""
+    if wheel_load <= 0.0:
+        return integrals(0.0, slip, radius, width, soil, model)
+    lo, hi = 0.0, radius
+    if integrals(hi, slip, radius, width, soil, model).wheel_load < wheel_load:
+        return integrals(hi, slip, radius, width, soil, model)
+    z = min(max(guess if guess is not None else 0.02 * radius, 1e-9 * radius), radius)
+    previous = None
+    for _ in range(100):
+        w = integrals(z, slip, radius, width, soil, model).wheel_load - wheel_load
+        if w > 0.0:
+            hi = z
+        else:
+            lo = z
+        if abs(w) <= tolerance * wheel_load or hi - lo <= 1e-15 * radius:
+            break
+        if previous is not None and previous[1] != w:
+            step = -w * (z - previous[0]) / (w - previous[1])
+            candidate = z + step
+        else:
+            candidate = 1.5 * z if w < 0.0 else 0.5 * z
+        previous = (z, w)
+        z = candidate if lo < candidate < hi else 0.5 * (lo + hi)
+    return integrals(z, slip, radius, width, soil, model)
