@@ -24,7 +24,8 @@ from .tables import ScenarioError, Table
 def _points_from_file(table: Table, file: FilePath) -> list[tuple[float, float]]:
     key = table.key("file")
     if not file.is_file():
-        raise ScenarioError(table.file, key, f"expected a path file (CSV of X, Y), {file} does not exist")
+        why = "is not a file" if file.exists() else "does not exist"
+        raise ScenarioError(table.file, key, f"expected a path file (CSV of X, Y), {file} {why}")
     points: list[tuple[float, float]] = []
     header_allowed = True
     with file.open(newline="") as handle:

@@ -138,8 +138,8 @@ class Table:
         """A list of ``count[0]`` to ``count[1]`` lists of ``size`` finite numbers (``what`` names one in errors)."""
         raw = self.raw(name)
         if not isinstance(raw, list) or not count[0] <= len(raw) <= count[1]:
-            many = f"{count[0]} to {count[1]} of" if count[1] < 1 << 30 else "any number of"
-            raise self.error(name, f"expected a list of {many} {what}, got {raw!r}")
+            many = f" ({count[0]} to {count[1]} of them)" if count[1] < 1 << 30 else ""
+            raise self.error(name, f"expected a list whose items are each {what}{many}, got {raw!r}")
         out = []
         for i, v in enumerate(raw):
             if (not isinstance(v, list) or len(v) != size
