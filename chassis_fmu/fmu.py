@@ -45,6 +45,7 @@ class Chassis(PortSlave):
         self._state: ChassisState | None = None
         self._hubs: list[tuple[float, ...]] | None = None
         self._acceleration: BodyAcceleration | None = None  # at the state and the inputs set last, a cache
+        self._seat_cache: tuple[BodyAcceleration | None, dict[int, tuple[float, float, float]]] = (None, {})
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -132,10 +133,17 @@ class Chassis(PortSlave):
         return self._acceleration
 
     def _seat(self, k: int) -> tuple[float, float, float]:
+        """Seat k's acceleration, computed once per body acceleration for its three outputs."""
         if k > self._values["n_seats"]:
             return (0.0, 0.0, 0.0)
-        seat = tuple(self._values[f"seat{k}.{c}"] for c in "xyz")
-        return point_acceleration(self._body_acceleration(), self._current_state(), seat)
+        body = self._body_acceleration()
+        if self._seat_cache[0] is not body:
+            self._seat_cache = (body, {})
+        seats = self._seat_cache[1]
+        if k not in seats:
+            seat = tuple(self._values[f"seat{k}.{c}"] for c in "xyz")
+            seats[k] = point_acceleration(body, self._current_state(), seat)
+        return seats[k]
 
     def _loads(self):
         n = self.params.n_wheels

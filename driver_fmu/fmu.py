@@ -83,6 +83,7 @@ class DriverSchedule(PortSlave):
         self._start: tuple[float, float] | None = None  # (time, heading) of the first step
         self._gains_cache: dict[str, PIGains] = {}
         self._pursuit_cache: tuple[tuple[float, ...], Pursuit, list[float]] | None = None
+        self._target_cache: tuple[tuple[Any, ...], float] | None = None  # (time, yaw, start), scheduled yaw-rate target
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -111,6 +112,8 @@ class DriverSchedule(PortSlave):
             self._values[name] = value
             if name == "schedule":
                 self._program = None
+            if port.causality == "parameter":
+                self._target_cache = None
             if name in (*SPEED_HOLD_PARAMETERS, *YAW_HOLD_PARAMETERS):
                 self._gains_cache.clear()
 
@@ -148,9 +151,13 @@ class DriverSchedule(PortSlave):
         if program.yaw_rate is None:
             return self._pursuit()[0].yaw_rate
         v = self._values
-        t0, heading0 = self._start if self._start is not None else (self._time, v["yaw"])
-        commanded = heading0 + program.yaw_rate.integral(self._time) - program.yaw_rate.integral(t0)
-        return yaw_rate_command(program.yaw_rate.at_communication_point(self._time), commanded, v["yaw"], v["heading_gain"])
+        key = (self._time, v["yaw"], self._start)  # every driven wheel asks for it at each point
+        if self._target_cache is None or self._target_cache[0] != key:
+            t0, heading0 = self._start if self._start is not None else (self._time, v["yaw"])
+            commanded = heading0 + program.yaw_rate.integral(self._time) - program.yaw_rate.integral(t0)
+            target = yaw_rate_command(program.yaw_rate.at_communication_point(self._time), commanded, v["yaw"], v["heading_gain"])
+            self._target_cache = (key, target)
+        return self._target_cache[1]
 
     def _held_speed(self) -> float:
         """The speed the speed hold holds [m/s]."""
