@@ -304,17 +304,28 @@ def _schedule(table: Table, values_key: str, *, degrees: bool = False) -> Schedu
     return Schedule(tuple(times), tuple(values), interpolation)
 
 
+def _target_schedule(table: Table, what: str, unit_key: str, unit: str, factor: float, si_unit: str, limit: float) -> Schedule:
+    """A target schedule given as ``unit_key`` (in ``unit``, ``factor`` times SI) or ``values`` (SI),
+    within +-``limit`` of ``unit_key``'s unit; returned in SI."""
+    if table.has("values") == table.has(unit_key):
+        raise table.error(unit_key, f"expected the target {what}s as {unit_key} [{unit}] or as values [{si_unit}] (one of them)")
+    key = unit_key if table.has(unit_key) else "values"
+    schedule = _schedule(table, key)
+    bound = limit if key == unit_key else limit * factor
+    for i, v in enumerate(schedule.values):
+        if abs(v) > bound:
+            raise ScenarioError(table.file, f"{table.key(key)}[{i}]", f"expected a {what} within +-{bound:g}, got {v:g}")
+    return schedule.scaled(factor) if key == unit_key else schedule
+
+
 def _speed_schedule(table: Table) -> Schedule:
     """``[inputs.speed]``: the target speed, as ``values_kmh`` or ``values`` [m/s]."""
-    if table.has("values") == table.has("values_kmh"):
-        raise table.error("values_kmh", "expected the target speeds as values_kmh or as values [m/s] (one of them)")
-    key = "values_kmh" if table.has("values_kmh") else "values"
-    schedule = _schedule(table, key)
-    limit = 72.0 if key == "values_kmh" else 20.0
-    for i, v in enumerate(schedule.values):
-        if abs(v) > limit:
-            raise ScenarioError(table.file, f"{table.key(key)}[{i}]", f"expected a speed within +-{limit:g}, got {v:g}")
-    return schedule.scaled(KMH) if key == "values_kmh" else schedule
+    return _target_schedule(table, "speed", "values_kmh", "km/h", KMH, "m/s", 72.0)
+
+
+def _yaw_rate_schedule(table: Table) -> Schedule:
+    """``[inputs.yaw_rate]``: the target yaw rate, as ``values_deg`` [deg/s] or ``values`` [rad/s]."""
+    return _target_schedule(table, "yaw rate", "values_deg", "deg/s", math.pi / 180.0, "rad/s", 90.0)
 
 
 _SPEED_SETTINGS = ("speed_bandwidth", "speed_gain", "speed_integral_gain")
@@ -342,19 +353,6 @@ def _driver_settings(table: Table, speed: bool, yaw: bool, path: bool) -> dict[s
         out[key] = table.number(key, positive=key in ("speed_bandwidth", "yaw_bandwidth", "torque_limit"), minimum=0.0)
     table.done()
     return out
-
-
-def _yaw_rate_schedule(table: Table) -> Schedule:
-    """``[inputs.yaw_rate]``: the target yaw rate, as ``values_deg`` [deg/s] or ``values`` [rad/s]."""
-    if table.has("values") == table.has("values_deg"):
-        raise table.error("values_deg", "expected the target yaw rates as values_deg [deg/s] or as values [rad/s] (one of them)")
-    key = "values_deg" if table.has("values_deg") else "values"
-    schedule = _schedule(table, key)
-    limit = 90.0 if key == "values_deg" else math.radians(90.0)
-    for i, v in enumerate(schedule.values):
-        if abs(v) > limit:
-            raise ScenarioError(table.file, f"{table.key(key)}[{i}]", f"expected a yaw rate within +-{limit:g}, got {v:g}")
-    return schedule.scaled(math.pi / 180.0) if key == "values_deg" else schedule
 
 
 def _suspension(table: Table) -> dict[str, Any] | None:

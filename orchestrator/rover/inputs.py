@@ -81,6 +81,11 @@ class DriveInputs:
             self.path.path.check_lookahead(self.path.lookahead)
 
     @property
+    def holds(self) -> bool:
+        """Whether the driver adds a hold's torque (speed or yaw rate) to the schedules'."""
+        return self.speed_hold is not None or self.yaw_hold is not None
+
+    @property
     def closed_loop(self) -> tuple[str, ...]:
         """The chassis outputs the driver's closed loops read (names of SPEC §5)."""
         names = []

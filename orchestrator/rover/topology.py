@@ -172,11 +172,12 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
 
 
 def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False, soil_map: bool = False,
-                       closed_loop: Sequence[str] = (), path: bool = False, suspension: bool = False,
+                       closed_loop: Sequence[str] = (), holds: bool = False, path: bool = False, suspension: bool = False,
                        seats: int = MAX_SEATS) -> list[tuple[str, str, bool]]:
     """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
     optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``: with its soil map;
-    ``closed_loop``: the chassis signals the driver's holds and path follower read, ``path``: it follows a path;
+    ``closed_loop``: the chassis signals the driver's holds and path follower read, ``holds``: it holds a speed
+    or a yaw rate, ``path``: it follows a path;
     ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations are recorded."""
     contract = contract_ports(name)
     if name == CHASSIS:
@@ -190,7 +191,7 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
         return wanted + [(f"wheel{i}.damping", "output", True) for i in range(1, n + 1)]
     if name == DRIVER:
         wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
-        if set(closed_loop) - {"X", "Y", "yaw"}:  # a hold
+        if holds:
             wanted += [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)]
         if path:
             wanted += [(f"wheel{i}.drive_steer", "output", True) for i in range(1, n + 1)]
@@ -291,7 +292,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 continue
         found: dict[str, Port] = {}
         ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
-                                          soil_map=spec.soil_map, closed_loop=inputs.closed_loop, path=inputs.path is not None,
+                                          soil_map=spec.soil_map, closed_loop=inputs.closed_loop, holds=inputs.holds, path=inputs.path is not None,
                                           suspension=spec.suspension is not None, seats=len(spec.seats))
         for port_name, causality, required in ports_wanted:
             mapping = unit_spec.mapping(port_name)
@@ -336,7 +337,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                if p.variable.causality == "output" and not p.contract.startswith("wheel")]
     bounds = [Bound(CHASSIS, chassis[f"wheel{i}.{h}"].variable.name, HUB_POSITION_BOUND if h == "hub_z" else HUB_SPEED_BOUND)
               for i in range(1, spec.n_wheels + 1) for h in HUB_OUTPUTS]
-    driver_sources = ("drive_torque" if "wheel1.drive_torque" in ports[DRIVER] else "torque",
+    driver_sources = ("drive_torque" if inputs.holds else "torque",
                       "drive_steer" if inputs.path is not None else "steer")
     for i in range(1, spec.n_wheels + 1):
         name = f"wheel{i}"
