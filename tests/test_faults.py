@@ -140,3 +140,45 @@ def test_the_same_scenario_twice_gives_byte_identical_results(tmp_path, fmu_dir)
     for name in ("a", "b"):
         run_scenario(load_scenario(f), tmp_path / name, fmu_dir=fmu_dir, progress=False, figures=False)
     assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+@pytest.mark.parametrize("fault, signal_name", [("FAULT_CRASH", "SIGABRT"), ("FAULT_SEGV", "SIGSEGV")])
+def test_a_crashing_compiled_unit_under_isolation_fails_the_run_and_keeps_the_results(tmp_path, fmus_env, fault, signal_name):
+    """An aborting or segfaulting C unit with ``isolate = true``: the master survives, the run fails
+    with exit code 1, its results up to the last good step, the summary naming the unit and the signal."""
+    crashing = build_c_wheel(tmp_path / "c", model_identifier="Crashing", defines={"FAULT_ON_STEP": "1.0", fault: "1"})
+    text = SHORT + f'\n[units.wheel3]\nfmu = "{crashing}"\nisolate = true\nport_map = {_port_map_toml()}\n'
+    code, summary, result = _run(tmp_path, text, fmus_env)
+    assert code == 1
+    assert summary["status"] == "failed" and summary["failed_unit"] == "wheel3" and summary["failed_call"] == "fmi2DoStep"
+    assert summary["reason"].startswith(f"wheel3: fmi2DoStep returned Fatal at t = 1 s: the unit's process (isolate = true) killed by {signal_name}")
+    assert result.time[-1] == pytest.approx(1.0) and len(result.time) == 21  # every exchange up to the crashing step
+    _csv_is_complete(tmp_path / "out" / "results.csv")
+
+
+def test_an_isolated_unit_gives_the_results_of_the_same_unit_in_process(tmp_path, fmu_dir):
+    """Isolation changes where a unit runs, not what it computes: every signal bit-identical,
+    with the project's Python units (wheel 2, the driver's schedule switch inside the window) and a C unit."""
+    c_wheel = build_c_wheel(tmp_path / "c")
+    base = SHORT + f'\n[units.wheel5]\nfmu = "{c_wheel}"\nport_map = {_port_map_toml()}\n'
+    isolated = base.replace("port_map =", "isolate = true\nport_map =") + "\n[units.wheel2]\nisolate = true\n"
+    results = []
+    for name, text in (("inline", base), ("isolated", isolated)):
+        f = tmp_path / f"{name}.toml"
+        f.write_text(text)
+        scenario = load_scenario(f)
+        system = scenario.system(fmu_dir)
+        assert [w.isolate for w in system.wheels][1:5] == ([False] * 4 if name == "inline" else [True, False, False, True])
+        results.append(run_cosimulation(system, scenario.inputs(system.rover), stop_time=scenario.duration))
+    inline, isolated_run = results
+    assert inline.names() == isolated_run.names()
+    for n in inline.names():
+        assert np.array_equal(inline[n], isolated_run[n]), n
+
+
+def test_an_isolated_unit_whose_step_fails_reports_it_like_one_in_process(tmp_path, fmus_env):
+    faulty = build_c_wheel(tmp_path / "c", model_identifier="Faulty", defines={"FAULT_ON_STEP": "1.0", "FAULT_STATUS": "fmi2Error"})
+    text = SHORT + f'\n[units.wheel3]\nfmu = "{faulty}"\nisolate = true\nport_map = {_port_map_toml()}\n'
+    code, summary, result = _run(tmp_path, text, fmus_env)
+    assert code == 1 and summary["reason"] == "wheel3: fmi2DoStep returned Error at t = 1 s"
+    assert len(result.time) == 21

@@ -53,9 +53,21 @@ def _is_ssp(path: str) -> bool:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .runner import print_summary, run_scenario, run_ssp
-    from .scenario import load_scenario
+    from .runner import print_summary, resume_run, run_scenario, run_ssp
+    from .scenario import load_scenario, with_checkpoints
 
+    if args.resume is not None:
+        given = [f for f, v in (("a scenario", args.scenario), ("--wheels", args.wheels), ("--step", args.step), ("--slip-model", args.slip_model),
+                                ("--reference", args.reference), ("--out", args.out), ("--checkpoint-every", args.checkpoint_every),
+                                ("--stop", args.stop)) if v not in (None, False)]
+        if given:
+            raise ValueError(f"--resume continues a run as it was started: drop {', '.join(given)}")
+        outcome = resume_run(Path(args.resume), progress=not args.quiet)
+        _report_run(args, Path(args.resume))
+        print_summary(outcome)
+        return _exit_code(outcome)
+    if args.scenario is None:
+        raise ValueError("give a scenario file or an SSP archive to run, or --resume RUN_DIR")
     if _is_ssp(args.scenario):
         if args.wheels is not None or args.reference or args.animate or args.slip_model:
             raise ValueError(f"{args.scenario}: --wheels, --reference, --animate and --slip-model apply to scenario files, not to an SSP archive")
@@ -63,10 +75,12 @@ def _run(args: argparse.Namespace) -> int:
         outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
         _report_run(args, out)
         print_summary(outcome)
-        return 0 if outcome.status == "ok" else 130 if outcome.reason == "interrupted" else 1
+        return _exit_code(outcome)
     if args.stop is not None:
         raise ValueError(f"{args.scenario}: --stop applies to SSP archives; a scenario's duration is its [run] duration")
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model)
+    if args.checkpoint_every is not None:
+        scenario = with_checkpoints(scenario, args.checkpoint_every)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
     try:
         outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force, animate=args.animate)
@@ -75,6 +89,10 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
     _report_run(args, out)
     print_summary(outcome)
+    return _exit_code(outcome)
+
+
+def _exit_code(outcome) -> int:
     if outcome.status == "ok":
         return 0
     return 130 if outcome.reason == "interrupted" else 1
@@ -223,7 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     static.set_defaults(handler=_static)
 
     run = sub.add_parser("run", help="run a scenario file or an SSP archive: results.csv, summary.json and figures/")
-    run.add_argument("scenario", help="scenario TOML file (see scenarios/), or an SSP 1.0 archive (.ssp)")
+    run.add_argument("scenario", nargs="?", help="scenario TOML file (see scenarios/), or an SSP 1.0 archive (.ssp)")
     run.add_argument("--out", help="output folder (default: runs/<scenario name>)")
     _overrides(run)
     run.add_argument("--stop", type=float, help="stop time [s] of an SSP archive's run (default: its DefaultExperiment)")
@@ -231,6 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.add_argument("--no-report", action="store_true", help="no report.html")
+    run.add_argument("--checkpoint-every", type=float, metavar="SECONDS",
+                     help="write RUN/checkpoint.pkl every SECONDS of simulated time ([run] checkpoint_interval), for --resume")
+    run.add_argument("--resume", metavar="RUN_DIR", help="continue the killed run in RUN_DIR from its last checkpoint")
     run.add_argument("--animate", action="store_true",
                      help="also write figures/animation.mp4 of the rover on the terrain (ffmpeg; else animation.gif through Pillow)")
     run.set_defaults(handler=_run)

@@ -13,8 +13,9 @@ from pathlib import Path
 from typing import Any
 
 from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResult, simulate
+from ..cosim.checkpoints import CheckpointError, read_checkpoint
 from ..cosim.run import MAX_STEPS
-from ..fmi import FmuError
+from ..fmi import FmuCallError, FmuError
 from ..rover.figures import FIGURE_POINTS, plot_ride, plot_run, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
@@ -27,6 +28,8 @@ from ..rover.terrain_figures import animate_run, plot_terrain_run
 from ..ssp import SspError, read_ssp
 from ..tools.build import build_fmus, built_fmi_version, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
+
+CHECKPOINT_FILE = "checkpoint.pkl"
 
 
 @dataclass
@@ -82,6 +85,7 @@ def run_scenario(
     log=print,
     force: bool = False,
     animate: bool = False,
+    resume: dict | None = None,
 ) -> RunOutcome:
     """Run ``scenario`` and write ``results.csv`` (or ``results.parquet``), ``summary.json`` and
     ``figures/`` into ``out_dir``.
@@ -95,11 +99,20 @@ def run_scenario(
     is refused before its first step unless ``force``. The summary is written
     whatever happens: a failed run is marked ``status = "failed"`` with its
     reason, and the file holds every step up to the failure.
+
+    With ``[run] checkpoint_interval`` the run writes ``checkpoint.pkl`` into
+    ``out_dir`` as it goes (removed when it completes); :func:`resume_run`
+    continues it from there after a kill. ``resume`` is that checkpoint's data.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if scenario.kind == "static":
         return _run_static(scenario, out, log)
+    if reference and scenario.checkpoint_interval is not None:
+        raise ScenarioError(scenario.file, "run.checkpoint_interval", "checkpoints are for co-simulation runs; --reference solves in one go")
+    checkpoint = out / CHECKPOINT_FILE
+    if resume is None:
+        checkpoint.unlink(missing_ok=True)  # a killed earlier run's: this run starts afresh
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     summary: dict[str, Any] = {
         "status": "running",
@@ -113,6 +126,11 @@ def run_scenario(
     csv = out / f"results.{scenario.record_format}"
     system = scenario.system(fmu_dir)
     inputs = scenario.inputs(system.rover)
+    if resume is not None:
+        summary["resumed_at"] = resume["execution"].time
+    if scenario.checkpoint_interval is not None:
+        summary["checkpoint"] = str(checkpoint)
+        _write_json(out / "summary.json", summary)  # a killed run's folder says what it was
     result: RunResult | None = None
     status, reason = "ok", None
     t0 = wallclock.perf_counter()
@@ -142,6 +160,8 @@ def run_scenario(
                     coupling=scenario.coupling, extrapolation=scenario.extrapolation, events=scenario.parameter_events(),
                     record=scenario.record, output_path=csv, progress=progress, keep_in_memory=False, consumers=[accumulated, ride],
                     max_steps=None if force else MAX_STEPS, check_disk=not force,
+                    checkpoint_interval=scenario.checkpoint_interval, checkpoint_path=checkpoint,
+                    checkpoint_data={"scenario": scenario, "fmu_dir": str(fmu_dir), "force": force}, resume=resume,
                 )
             except RunawayError as exc:
                 raise ScenarioError(scenario.file, "run.duration, run.step, run.output_interval",
@@ -155,6 +175,8 @@ def run_scenario(
     except CoSimulationError as exc:
         status, reason = "failed", str(exc)
         summary["fmus"] = exc.result.metadata.get("fmus")
+        if isinstance(exc.cause, FmuCallError):
+            summary["failed_unit"], summary["failed_call"] = exc.cause.unit, exc.cause.function
         result = RunResult.from_file(csv, max_points=FIGURE_POINTS) if csv.is_file() else exc.result
     except (ScenarioError, ConfigurationError, FmuError):
         raise  # found before the first step: nothing was computed
@@ -179,6 +201,19 @@ def run_scenario(
             log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
     return outcome
 
+
+
+def resume_run(run_dir: str | Path, *, progress: bool = True, figures: bool = True, log=print) -> RunOutcome:
+    """Continue the run in ``run_dir`` that was killed, from its last checkpoint: the same scenario,
+    FMUs and settings; ``results.csv`` then ends as the uninterrupted run's would (byte for byte)."""
+    folder = Path(run_dir)
+    data = read_checkpoint(folder / CHECKPOINT_FILE)
+    caller = data["caller"]
+    if not isinstance(caller, dict) or not isinstance(caller.get("scenario"), Scenario):
+        raise CheckpointError(f"{folder / CHECKPOINT_FILE}: not the checkpoint of a scenario run")
+    log(f"resuming {caller['scenario'].name} in {folder}/ from t = {data['execution'].time:g} s")
+    return run_scenario(caller["scenario"], folder, fmu_dir=Path(caller["fmu_dir"]), progress=progress, figures=figures, log=log,
+                        force=caller["force"], resume=data)
 
 
 def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status: str, reason: str | None, duration: float,

@@ -96,6 +96,7 @@ class Scenario:
     suspension: dict[str, Any] | None = None  # [suspension]: the law and the settings given (the rest default per wheel)
     seats: tuple[tuple[float, float, float], ...] = DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     ride_start: float = 0.0  # [s] ride comfort evaluated from then on
+    checkpoint_interval: float | None = None  # [s] of simulated time between two checkpoints; None: none
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -103,7 +104,7 @@ class Scenario:
             "file": str(self.file), "name": self.name, "description": self.description, "kind": self.kind,
             "n_wheels": self.n_wheels, "duration": self.duration, "step_size": self.step_size,
             "output_interval": self.output_interval, "coupling": self.coupling, "extrapolation": self.extrapolation,
-            "initial_speed": self.initial_speed, "drive": self.drive, "steering": self.steering,
+            "checkpoint_interval": self.checkpoint_interval, "initial_speed": self.initial_speed, "drive": self.drive, "steering": self.steering,
             "chassis": self.chassis_overrides, "wheels": self.wheel_overrides, "soil": self.soil_overrides,
             "wheel": {str(k): v for k, v in self.per_wheel.items()}, "units": self.units,
             "torque": {"unit": self.torque_unit, "times": list(self.torque.times), "values": list(self.torque.values),
@@ -248,6 +249,7 @@ class Scenario:
                 fmu=None if fmu in (None, "default") else Path(fmu),
                 port_map={k: (PortMapping(**v) if isinstance(v, dict) else v) for k, v in unit.get("port_map", {}).items()},
                 parameters=dict(unit.get("parameters", {})),
+                isolate=unit.get("isolate", False),
             )
         wheels = tuple(specs.get(f"wheel{i}", UnitSpec()) for i in range(1, self.n_wheels + 1))
         return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, terrain=self.terrain,
@@ -436,6 +438,21 @@ def _port_map(table: Table) -> dict[str, Any]:
     return out
 
 
+def _whole_steps(interval: float, step: float) -> bool:
+    steps = interval / step
+    return abs(steps - round(steps)) <= 1e-9 * max(1.0, steps) and round(steps) >= 1
+
+
+def with_checkpoints(scenario: Scenario, interval: float) -> Scenario:
+    """``scenario`` writing a checkpoint every ``interval`` [s] of simulated time (``--checkpoint-every``)."""
+    if not (math.isfinite(interval) and interval > 0 and _whole_steps(interval, scenario.step_size)):
+        raise ScenarioError(scenario.file, "--checkpoint-every", f"expected a positive multiple of the step ({scenario.step_size} s), got {interval}")
+    if scenario.record_format != "csv":
+        raise ScenarioError(scenario.file, "--checkpoint-every", "a run with checkpoints records as 'csv' ([record] format): "
+                            "a parquet file is unreadable until it is closed")
+    return replace(scenario, checkpoint_interval=interval)
+
+
 def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: float | None = None,
                   slip_model: str | None = None) -> Scenario:
     """Read and check a scenario file; ``n_wheels`` / ``step_size`` / ``slip_model`` (every
@@ -515,6 +532,9 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     output_interval = run.number("output_interval", None, positive=True)
     coupling = run.string("coupling", "gauss-seidel", choices=COUPLINGS)
     extrapolation = run.string("extrapolation", "linear", choices=EXTRAPOLATIONS)
+    checkpoint_interval = run.number("checkpoint_interval", None, positive=True)
+    if checkpoint_interval is not None and not _whole_steps(checkpoint_interval, step):
+        raise run.error("checkpoint_interval", f"expected a multiple of the step ({step} s), got {checkpoint_interval}")
     run.done()
 
     inputs = top.table("inputs")
@@ -562,6 +582,8 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
                 raise sub.error("fmu", f"expected an FMU file, {fmu_path} does not exist")
             entry["fmu"] = str(fmu_path)
         entry["port_map"] = _port_map(sub.table("port_map"))
+        if sub.boolean("isolate"):
+            entry["isolate"] = True
         params = sub.table("parameters")
         entry["parameters"] = {k: params.number(k) for k in list(params.data)}
         params.done()
@@ -600,6 +622,9 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
             raise record_table.error("signals", f"expected a non-empty list of signal names or patterns, got {signals!r}")
         record = tuple(signals)
     record_format = record_table.string("format", "csv", choices=RECORD_FORMATS)
+    if checkpoint_interval is not None and record_format != "csv":
+        raise record_table.error("format", "a run with checkpoints ([run] checkpoint_interval) records as 'csv': a parquet file "
+                                 "is unreadable until it is closed")
     record_table.done()
     top.done()
 
@@ -608,5 +633,5 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
         record_format=record_format, terrain=terrain, terrain_summary=terrain_summary, speed=speed, driver=driver,
         yaw_rate=yaw_rate, path=None if followed is None else followed[0], lookahead=DEFAULT_LOOKAHEAD if followed is None else followed[1],
-        suspension=suspension, seats=seats, ride_start=ride_start,
+        suspension=suspension, seats=seats, ride_start=ride_start, checkpoint_interval=checkpoint_interval,
     )

@@ -78,6 +78,12 @@ class Table:
             raise self.error(name, f"expected an integer, got {type(value).__name__} {value!r}")
         return value
 
+    def boolean(self, name: str, default: bool = False) -> bool:
+        value = self.raw(name, default)
+        if not isinstance(value, bool):
+            raise self.error(name, f"expected true or false, got {type(value).__name__} {value!r}")
+        return value
+
     def string(self, name: str, default: str | None = None, *, choices: tuple[str, ...] | None = None, required: bool = False) -> str | None:
         if name not in self.data:
             if required:

@@ -9,7 +9,7 @@ with observers and manipulators around it. :func:`simulate` is the plain
 loop from start to stop.
 """
 
-from .execution import Execution, ExecutionState
+from .execution import Checkpoint, Execution, ExecutionState
 from .manipulators import InputOverride, ParameterEvent, ParameterEvents
 from .observers import CsvRecorder, Progress, Recorder, SignalError, SignalGuard, replay
 from .results import RunResult
@@ -17,7 +17,7 @@ from .run import CoSimulationError, RunawayError, simulate
 from .system import Bound, ConfigurationError, Connection, Signal, System, Unit
 
 __all__ = [
-    "Bound", "ConfigurationError", "Connection", "CoSimulationError", "CsvRecorder", "Execution", "ExecutionState", "InputOverride",
+    "Bound", "Checkpoint", "ConfigurationError", "Connection", "CoSimulationError", "CsvRecorder", "Execution", "ExecutionState", "InputOverride",
     "ParameterEvent", "ParameterEvents", "Progress", "Recorder", "RunResult", "RunawayError", "Signal", "SignalError", "SignalGuard",
     "System", "Unit", "replay", "simulate",
 ]

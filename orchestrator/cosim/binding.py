@@ -29,6 +29,7 @@ class BoundUnit:
     index: int
     fmu: FmuFile
     parameters: list[tuple[Variable, ParameterValue]]
+    isolate: bool = False
 
     def variable(self, name: str) -> Variable:
         return self.fmu.variables[name]
@@ -168,7 +169,7 @@ def _bind(system: System, files: dict[Path, FmuFile], problems: list[str]) -> Bo
             if not any(p.startswith(f"{unit.name}:") for p in problems):
                 problems.append(f"{unit.name}: {unit.fmu}: cannot be used (see above)")
             continue
-        units[unit.name] = BoundUnit(unit.name, index, fmu, [])
+        units[unit.name] = BoundUnit(unit.name, index, fmu, [], unit.isolate)
 
     connected_inputs: dict[tuple[str, str], str] = {}
     for c in system.connections:

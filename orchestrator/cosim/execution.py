@@ -6,6 +6,10 @@
     execution.value("mass1", "x")
     execution.terminate()
 
+``save_state`` / ``restore_state`` roll the whole system back in memory;
+``checkpoint`` / ``resume`` do the same through plain data (every unit's
+serialized FMU state), so a run can continue in another process.
+
 Each step is a dozen lines: the algorithm steps every unit from t to t + h,
 the manipulators act at t + h, the algorithm exchanges the values at t + h
 (reading the outputs the observers want), the observers see the result. The
@@ -51,6 +55,18 @@ class ExecutionState:
     time: float
     grid: tuple[float, float, int]
     units: dict[str, object]
+    algorithm: dict
+    manipulators: list = field(default_factory=list)
+
+
+@dataclass
+class Checkpoint:
+    """The whole system as plain data (picklable): every unit's serialized FMU state and the master's own."""
+
+    time: float
+    grid: tuple[float, float, int]
+    steps: int
+    units: dict[str, bytes]
     algorithm: dict
     manipulators: list = field(default_factory=list)
 
@@ -104,7 +120,7 @@ class Execution:
             raise RuntimeError(f"initialize() on an execution that is {self.status}")
         self.status = "initializing"
         for unit in self.bound.units:
-            inst = instantiate(unit.fmu, unit.name)
+            inst = instantiate(unit.fmu, unit.name, isolated=unit.isolate)
             self.instances[unit.name] = inst
             inst.setup(self.start_time, self.stop_time if self.stop_time is not None else math.inf)
             _set_parameters(inst, unit.parameters)
@@ -220,6 +236,46 @@ class Execution:
     def free_state(self, state: ExecutionState) -> None:
         for name, inst in self.instances.items():
             inst.free_state(state.units[name])
+
+    def serialization_problems(self) -> list[str]:
+        """One line per unit that cannot serialize its state (checkpoints need every unit's)."""
+        return [f"{u.name} ({u.fmu.path.name}): cannot serialize its state (canSerializeFMUstate is false); "
+                "a checkpoint needs every unit's state" for u in self.bound.units
+                if not u.fmu.model_description.coSimulation.canSerializeFMUstate]
+
+    def checkpoint(self) -> Checkpoint:
+        """The whole system now, as data that :meth:`resume` reads in any process running the same system."""
+        problems = self.serialization_problems()
+        if problems:
+            raise ConfigurationError(problems)
+        units = {}
+        for name, inst in self.instances.items():
+            handle = inst.get_state()
+            try:
+                units[name] = inst.serialize_state(handle)
+            finally:
+                inst.free_state(handle)
+        return Checkpoint(self.time, self._grid, self.steps, units, self.algorithm.state(),
+                          [_manipulator_state(m) for m in self.manipulators])
+
+    def resume(self, checkpoint: Checkpoint) -> None:
+        """Continue from ``checkpoint`` (of the same system, taken in this or another process), after :meth:`initialize`."""
+        if self.status != "initialized":
+            raise RuntimeError(f"resume() on an execution that is {self.status}; initialize() it first")
+        if set(checkpoint.units) != set(self.instances):
+            raise ValueError(f"the checkpoint holds the units {', '.join(sorted(checkpoint.units))}, "
+                             f"this system has {', '.join(sorted(self.instances))}")
+        for name, inst in self.instances.items():
+            handle = inst.deserialize_state(checkpoint.units[name])
+            try:
+                inst.set_state(handle, checkpoint.time)
+            finally:
+                inst.free_state(handle)
+        self.algorithm.restore(checkpoint.algorithm)
+        for m, s in zip(self.manipulators, checkpoint.manipulators):
+            if s is not None:
+                m.restore(self, s)
+        self.time, self._grid, self.steps = checkpoint.time, checkpoint.grid, checkpoint.steps
 
 
 def _manipulator_state(m: Manipulator):

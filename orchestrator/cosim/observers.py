@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import fnmatch
 import math
+import os
+import pickle
 import time as wallclock
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,13 +24,22 @@ from .results import RunResult
 
 
 class CsvRecorder:
-    """``time`` first, then one column per signal."""
+    """``time`` first, then one column per signal.
 
-    def __init__(self, path: str | Path, names: Sequence[str], *, flush_interval: float = 1.0) -> None:
+    ``resume_at`` continues a file this recorder wrote, from the byte
+    :meth:`position` returned then: what came after it is cut off.
+    """
+
+    def __init__(self, path: str | Path, names: Sequence[str], *, flush_interval: float = 1.0, resume_at: int | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = self.path.open("w", newline="")
-        self._file.write(",".join(["time", *names]) + "\n")
+        header = ",".join(["time", *names]) + "\n"
+        if resume_at is None:
+            self._file = self.path.open("w", newline="")
+            self._file.write(header)
+        else:
+            _cut(self.path, header, resume_at)
+            self._file = self.path.open("a", newline="")
         self._buffer: list[str] = []
         self._flush_interval = flush_interval
         self._last_flush = wallclock.monotonic()
@@ -47,10 +58,30 @@ class CsvRecorder:
             self._buffer.clear()
         self._file.flush()
 
+    def position(self) -> int:
+        """Everything written so far on the disk (flushed and synced); the byte where the next row starts."""
+        self.flush()
+        os.fsync(self._file.fileno())
+        return self._file.tell()
+
     def close(self) -> None:
         if not self._file.closed:
             self.flush()
             self._file.close()
+
+
+def _cut(path: Path, header: str, position: int) -> None:
+    """Cut ``path`` back to ``position`` after checking that it is the file a recorder of ``header`` wrote."""
+    if not path.is_file():
+        raise ValueError(f"{path}: the results file to continue is missing")
+    with path.open("rb") as f:
+        first = f.readline().decode("utf-8", "replace")
+    size = path.stat().st_size
+    if first != header:
+        raise ValueError(f"{path}: its columns are not those of the run to continue")
+    if size < position:
+        raise ValueError(f"{path}: holds {size} bytes, the checkpoint needs the first {position}: the file was cut or replaced")
+    os.truncate(path, position)
 
 
 class ParquetRecorder:
@@ -95,11 +126,15 @@ class ParquetRecorder:
 WRITERS = {".csv": CsvRecorder, ".parquet": ParquetRecorder}
 
 
-def writer_for(path: str | Path, names: Sequence[str]):
-    """The streaming writer of ``path`` by its suffix (.csv or .parquet)."""
+def writer_for(path: str | Path, names: Sequence[str], resume_at: int | None = None):
+    """The streaming writer of ``path`` by its suffix (.csv or .parquet); ``resume_at`` continues a CSV."""
     suffix = Path(path).suffix
     if suffix not in WRITERS:
         raise ValueError(f"{path}: results are written as {' or '.join(WRITERS)}, not {suffix!r}")
+    if resume_at is not None:
+        if suffix != ".csv":
+            raise ValueError(f"{path}: a run with checkpoints writes its results as .csv (a parquet file is unreadable until closed)")
+        return CsvRecorder(path, names, resume_at=resume_at)
     return WRITERS[suffix](path, names)
 
 
@@ -110,12 +145,15 @@ class Recorder:
     accumulate figures of a run held nowhere in memory.
 
     :meth:`finish` records the final time too, so a run's last state is always kept.
+    :meth:`checkpoint` gives what it has recorded so far as plain data (the
+    file's length, the samples in memory, the consumers' attributes);
+    ``resume`` with that data continues from there, in any process.
     """
 
     def __init__(
         self, names: Sequence[str], *, interval: float | None = None, start_time: float = 0.0,
         path: str | Path | None = None, keep_in_memory: bool = True, select: Sequence[str] | None = None,
-        consumers: Sequence = (),
+        consumers: Sequence = (), resume: dict | None = None,
     ) -> None:
         self.keep = list(range(len(names))) if select is None else [j for j, n in enumerate(names) if any(fnmatch.fnmatchcase(n, p) for p in select)]
         self.names = [names[j] for j in self.keep]
@@ -123,14 +161,27 @@ class Recorder:
         self.interval = interval
         self.start_time = start_time
         self.keep_in_memory = keep_in_memory
-        self.writer = writer_for(path, self.names) if path is not None else None
+        self.writer = writer_for(path, self.names, None if resume is None else resume["position"]) if path is not None else None
         self.consumers = list(consumers)
-        for c in self.consumers:
-            c.start(self.names)
         self.times: list[float] = []
         self.rows: list[np.ndarray] = []
         self.last_time: float | None = None
         self._wanted: tuple[float | None, bool] = (None, False)
+        if resume is None:
+            for c in self.consumers:
+                c.start(self.names)
+        else:
+            self.times, self.rows, self.last_time = list(resume["times"]), list(resume["rows"]), resume["last_time"]
+            for c, attributes in zip(self.consumers, resume["consumers"]):
+                vars(c).update(pickle.loads(attributes))
+
+    def checkpoint(self) -> dict:
+        """What was recorded until now, as plain data for ``resume``; the file is on the disk when this returns."""
+        return {
+            "position": None if self.writer is None else self.writer.position(),
+            "times": list(self.times), "rows": [r.copy() for r in self.rows], "last_time": self.last_time,
+            "consumers": [pickle.dumps(vars(c)) for c in self.consumers],
+        }
 
     def wants(self, t: float) -> bool:
         if self.interval is None:

@@ -4,6 +4,9 @@ It wraps an :class:`~.execution.Execution` with a recorder (in memory and/or
 a streamed CSV), the signal guard and an optional progress bar; Ctrl-C stops
 it between two steps. On any failure the instances are freed and
 :class:`CoSimulationError` carries the results up to the last good step.
+With a checkpoint interval the whole run is written to a checkpoint file as
+it goes (:mod:`.checkpoints`), and ``resume`` continues it from there in a
+new process: the results file then ends as an uninterrupted run's would.
 """
 
 from __future__ import annotations
@@ -18,10 +21,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ..fmi import FmuCallError, FmuFile
+from .checkpoints import CheckpointError, write_checkpoint
 from .execution import Execution, Manipulator
 from .observers import Progress, Recorder, SignalError, SignalGuard
 from .results import RunResult
-from .system import System
+from .system import ConfigurationError, System
 
 MAX_STEPS = 10**8  # beyond this a run is refused unless forced: hours of wall time per 1e7 steps
 BYTES_PER_CSV_VALUE = 22  # what repr() of a double and its comma take, on average
@@ -75,6 +79,10 @@ def simulate(
     files: dict[Path, FmuFile] | None = None,
     max_steps: int | None = MAX_STEPS,
     check_disk: bool = True,
+    checkpoint_interval: float | None = None,
+    checkpoint_path: str | Path | None = None,
+    checkpoint_data: object = None,
+    resume: dict | None = None,
 ) -> RunResult:
     """Co-simulate ``system`` from ``start_time`` to ``stop_time`` [s] on steps of ``step_size``.
 
@@ -89,12 +97,24 @@ def simulate(
     (:class:`RunawayError`). ``on_step(t)`` is called after each step with the time
     reached (its exceptions stop the run like any failure). The result's metadata holds the FMUs (path and sha256),
     the step, the steps taken, the wall time and the real-time factor.
+
+    With ``checkpoint_interval`` [s of simulated time, a multiple of the step]
+    the run writes ``checkpoint_path`` (atomically) at every multiple of it,
+    holding also ``checkpoint_data`` (the caller's, e.g. what it needs to set
+    the run up again); every unit must be able to serialize its state, which
+    is checked before the first step. ``resume`` (a checkpoint file's data, see
+    :func:`~.checkpoints.read_checkpoint`) continues such a run: the same system,
+    FMUs and settings, the results file cut back to the checkpoint and continued.
     """
     if not keep_in_memory and output_path is None and not consumers:
         raise ValueError("keep_in_memory=False needs an output_path or consumers: the samples must go somewhere")
     n_steps, every = check_grid(start_time, stop_time, step_size, output_interval)
     if max_steps is not None and n_steps > max_steps:
         raise RunawayError(f"{n_steps:.3g} steps ({stop_time - start_time:g} s in steps of {step_size:g} s) exceed the limit of {max_steps:.3g}")
+    checkpoint_every = _checkpoint_steps(checkpoint_interval, checkpoint_path, step_size, output_path)
+    settings = {"start_time": start_time, "stop_time": stop_time, "step_size": step_size, "output_interval": output_interval,
+                "algorithm": algorithm, "predictor": predictor, "record": None if record is None else list(record),
+                "output_path": None if output_path is None else Path(output_path).name}
     execution = Execution(system, algorithm=algorithm, predictor=predictor, start_time=start_time, stop_time=stop_time,
                           manipulators=manipulators, files=files)
     metadata: dict = {
@@ -102,13 +122,21 @@ def simulate(
         "fmus": {u.name: {"path": str(u.fmu.path), "sha256": _sha256(u.fmu.path)} for u in execution.bound.units},
     }
     try:
+        if checkpoint_every is not None and execution.serialization_problems():
+            raise ConfigurationError([f"checkpoint_interval: {p}" for p in execution.serialization_problems()])
+        if resume is not None:
+            _check_resumable(resume, settings, metadata["fmus"])
         recorder = Recorder(execution.signal_names, interval=every * step_size, start_time=start_time, path=output_path,
-                            keep_in_memory=keep_in_memory, select=record, consumers=consumers)
+                            keep_in_memory=keep_in_memory, select=record, consumers=consumers,
+                            resume=None if resume is None else resume["recorder"])
         if output_path is not None and check_disk:
-            _check_disk(Path(output_path), n_steps // every + 2, len(recorder.names) + 1)
+            _check_disk(Path(output_path), n_steps // every + 2, len(recorder.names) + 1, keep=resume is not None)
     except BaseException:
         execution.terminate()
         raise
+    wall_before = 0.0 if resume is None else resume["wall_time_s"]
+    if resume is not None:
+        metadata["resumed_at"] = resume["execution"].time
     bar = Progress(n_steps) if progress else None
     # Ctrl-C sets a flag checked between steps: raised asynchronously, the
     # KeyboardInterrupt could land inside a Python unit's code, where
@@ -118,19 +146,32 @@ def simulate(
     if threading.current_thread() is threading.main_thread():
         previous_handler = signal.signal(signal.SIGINT, lambda *_: interrupted.append(True))
     t_wall = wallclock.perf_counter()
-    execution.observers = [SignalGuard(execution), recorder, *([bar] if bar else [])]
+    observers = [SignalGuard(execution), recorder, *([bar] if bar else [])]
     try:
-        execution.initialize()
-        for _ in range(n_steps):
+        if resume is None:
+            execution.observers = observers
+            execution.initialize()
+        else:  # the start was recorded by the run that wrote the checkpoint
+            execution.initialize()
+            execution.resume(resume["execution"])
+            execution.observers = observers
+            if bar is not None:
+                bar.bar.update(execution.steps)
+        for _ in range(n_steps - execution.steps):
             if interrupted:
                 raise KeyboardInterrupt
             execution.step(step_size)
             if on_step is not None:
                 on_step(execution.time)
+            if checkpoint_every is not None and execution.steps % checkpoint_every == 0 and execution.steps < n_steps:
+                write_checkpoint(checkpoint_path, {
+                    "caller": checkpoint_data, "settings": settings, "fmus": metadata["fmus"], "execution": execution.checkpoint(),
+                    "recorder": recorder.checkpoint(), "wall_time_s": wall_before + wallclock.perf_counter() - t_wall,
+                })
         recorder.finish(execution)
     except (FmuCallError, SignalError, KeyboardInterrupt, ValueError, RuntimeError) as exc:
         recorder.close()
-        metadata["wall_time_s"] = wallclock.perf_counter() - t_wall
+        metadata["wall_time_s"] = wall_before + wallclock.perf_counter() - t_wall
         metadata["steps"] = execution.steps
         was_interrupted = isinstance(exc, KeyboardInterrupt) or "KeyboardInterrupt" in str(exc)
         raise CoSimulationError("interrupted" if was_interrupted else str(exc), recorder.result(metadata), exc) from exc
@@ -140,17 +181,48 @@ def simulate(
         if bar is not None:
             bar.close()
         execution.terminate()
-    wall = wallclock.perf_counter() - t_wall
+    wall = wall_before + wallclock.perf_counter() - t_wall
     metadata.update(wall_time_s=wall, steps=n_steps, real_time_factor=(stop_time - start_time) / wall if wall > 0 else math.inf)
+    if checkpoint_every is not None:
+        Path(checkpoint_path).unlink(missing_ok=True)  # the run is complete: nothing to resume
     return recorder.result(metadata)
 
 
-def _check_disk(path: Path, rows: int, columns: int) -> None:
+def _checkpoint_steps(interval: float | None, path: str | Path | None, step_size: float, output_path: str | Path | None) -> int | None:
+    """Steps between two checkpoints (None: no checkpoints); ValueError naming the bad argument."""
+    if interval is None:
+        return None
+    every = int(round(interval / step_size)) if math.isfinite(interval) else 0
+    if every < 1 or abs(every * step_size - interval) > 1e-9 * max(1.0, interval):
+        raise ValueError(f"checkpoint_interval ({interval!r}) must be a positive multiple of step_size ({step_size})")
+    if path is None:
+        raise ValueError("checkpoint_interval needs a checkpoint_path to write to")
+    if output_path is not None and Path(output_path).suffix != ".csv":
+        raise ValueError(f"checkpoint_interval: {Path(output_path).name}: a run with checkpoints writes its results as .csv "
+                         "(a parquet file is unreadable until it is closed)")
+    return every
+
+
+def _check_resumable(checkpoint: dict, settings: dict, fmus: dict) -> None:
+    """The checkpoint was taken of this run: the same settings and the same FMUs (by content)."""
+    for key, value in settings.items():
+        if checkpoint["settings"].get(key) != value:
+            raise CheckpointError(f"the checkpoint was taken with {key} = {checkpoint['settings'].get(key)!r}, this run has {value!r}")
+    for name, fmu in fmus.items():
+        taken = checkpoint["fmus"].get(name)
+        if taken is None:
+            raise CheckpointError(f"the checkpoint holds no unit {name!r}")
+        if taken["sha256"] != fmu["sha256"]:
+            raise CheckpointError(f"{name}: {fmu['path']} is not the FMU the checkpoint was taken with (its content changed)")
+
+
+def _check_disk(path: Path, rows: int, columns: int, keep: bool = False) -> None:
     per_value = BYTES_PER_PARQUET_VALUE if path.suffix == ".parquet" else BYTES_PER_CSV_VALUE
     expected = rows * columns * per_value
     free = shutil.disk_usage(path.parent).free
     if expected > free:
-        path.unlink(missing_ok=True)
+        if not keep:
+            path.unlink(missing_ok=True)
         raise RunawayError(f"{rows:.3g} rows of {columns} columns need about {expected / 2**30:.3g} GiB in {path.name}, "
                            f"the disk has {free / 2**30:.3g} GiB free")
 

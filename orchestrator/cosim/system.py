@@ -25,11 +25,16 @@ class ConfigurationError(ValueError):
 
 @dataclass(frozen=True)
 class Unit:
-    """One FMU instance: ``name`` is its instance name, ``parameters`` values by FMU variable name."""
+    """One FMU instance: ``name`` is its instance name, ``parameters`` values by FMU variable name.
+
+    ``isolate`` runs the instance in a child process (:mod:`orchestrator.fmi.isolated`):
+    a crash there fails the run instead of killing the master.
+    """
 
     name: str
     fmu: Path
     parameters: Mapping[str, ParameterValue] = field(default_factory=dict)
+    isolate: bool = False
 
 
 @dataclass(frozen=True)

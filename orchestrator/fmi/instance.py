@@ -80,6 +80,7 @@ class FmuCallError(RuntimeError):
         self.function = function
         self.status = status
         self.time = time
+        self.detail = detail
         when = "" if time is None else f" at t = {time:.6g} s"
         extra = f": {detail}" if detail else ""
         super().__init__(f"{unit}: {function} returned {STATUS_NAMES.get(status, status)}{when}{extra}")
@@ -119,24 +120,36 @@ class Instance:
     def set_boolean(self, vrs: list[int], values: list[bool]) -> None: ...
     def set_string(self, vrs: list[int], values: list[str]) -> None: ...
 
+    # fmpy names the calls after the standard: getFMUstate (FMI 2.0), getFMUState (FMI 3.0)
+    _prefix = "fmi2"
+    _state_calls = {"get": "getFMUstate", "set": "setFMUstate", "free": "freeFMUstate",
+                    "serialize": "serializeFMUstate", "deserialize": "deSerializeFMUstate"}
+
+    def _state_call(self, what: str, *args):
+        method = self._state_calls[what]
+        try:
+            return getattr(self._slave, method)(*args)
+        except Exception as exc:
+            raise FmuCallError(self.name, f"{self._prefix}{method[0].upper()}{method[1:]}", 3, self.time, str(exc)) from None
+
     def get_state(self) -> object:
         """The unit's whole FMU state (a handle; free it with :meth:`free_state`)."""
-        try:
-            return self._slave.getFMUstate()
-        except Exception as exc:
-            raise FmuCallError(self.name, f"{self._prefix}GetFMUstate", 3, self.time, str(exc)) from None
+        return self._state_call("get")
 
     def set_state(self, state: object, time: float) -> None:
-        try:
-            self._slave.setFMUstate(state)
-        except Exception as exc:
-            raise FmuCallError(self.name, f"{self._prefix}SetFMUstate", 3, self.time, str(exc)) from None
+        self._state_call("set", state)
         self.time = time
 
     def free_state(self, state: object) -> None:
-        self._slave.freeFMUstate(state)
+        self._state_call("free", state)
 
-    _prefix = "fmi2"
+    def serialize_state(self, state: object) -> bytes:
+        """``state`` (from :meth:`get_state`) as bytes that :meth:`deserialize_state` reads back in another process."""
+        return bytes(self._state_call("serialize", state))
+
+    def deserialize_state(self, data: bytes) -> object:
+        """A state handle (free it with :meth:`free_state`) from :meth:`serialize_state`'s bytes."""
+        return self._state_call("deserialize", data)
 
     def terminate_and_free(self) -> None:
         """Terminate and free the instance, once; the library stays loaded: other
@@ -210,6 +223,8 @@ class Fmi2Instance(Instance):
 
 class Fmi3Instance(Instance):
     _prefix = "fmi3"
+    _state_calls = {"get": "getFMUState", "set": "setFMUState", "free": "freeFMUState",
+                    "serialize": "serializeFMUState", "deserialize": "deserializeFMUState"}
 
     def __init__(self, fmu: FmuFile, name: str) -> None:
         super().__init__(fmu, name)
@@ -279,8 +294,12 @@ class Fmi3Instance(Instance):
             raise FmuCallError(self.name, function, 3, self.time, self.last_message() or str(exc)) from None
 
 
-def instantiate(fmu: FmuFile, instance_name: str) -> Instance:
-    """A new instance of ``fmu`` named ``instance_name`` (the unit name in messages)."""
+def instantiate(fmu: FmuFile, instance_name: str, *, isolated: bool = False) -> Instance:
+    """A new instance of ``fmu`` named ``instance_name`` (the unit name in messages); ``isolated``: in a child process."""
+    if isolated:
+        from .isolated import IsolatedInstance  # imports this module
+
+        return IsolatedInstance(fmu, instance_name)
     cls = Fmi2Instance if fmu.fmi_version == "2.0" else Fmi3Instance
     return cls(fmu, instance_name)
 

@@ -34,14 +34,18 @@ def run_cosimulation(
     consumers: Sequence = (),
     max_steps: int | None = MAX_STEPS,
     check_disk: bool = True,
+    checkpoint_interval: float | None = None,
+    checkpoint_path: str | Path | None = None,
+    checkpoint_data: object = None,
+    resume: dict | None = None,
 ) -> RunResult:
     """Co-simulate the rover ``system`` under ``inputs`` from ``start_time`` to ``stop_time`` [s].
 
     The chassis, the wheel units and the driver unit (which plays ``inputs``)
     are connected by :mod:`.topology`; ``coupling`` is the engine's
     algorithm, ``extrapolation`` its predictor policy. ``output_interval``,
-    ``record``, ``output_path``, ``keep_in_memory``, ``consumers``, ``max_steps`` and ``check_disk`` are as for
-    :func:`orchestrator.cosim.simulate`. On a failure the units are freed and
+    ``record``, ``output_path``, ``keep_in_memory``, ``consumers``, ``max_steps``, ``check_disk``
+    and the checkpoint arguments are as for :func:`orchestrator.cosim.simulate`. On a failure the units are freed and
     :class:`~orchestrator.cosim.CoSimulationError` carries the results up to
     the last good step.
     """
@@ -57,7 +61,8 @@ def run_cosimulation(
                 rover.system, stop_time=stop_time, step_size=step_size, start_time=start_time, output_interval=output_interval,
                 algorithm=coupling, predictor=extrapolation, manipulators=manipulators, record=record, output_path=output_path,
                 keep_in_memory=keep_in_memory, consumers=consumers, progress=progress, on_step=on_step, files=rover.files,
-                max_steps=max_steps, check_disk=check_disk,
+                max_steps=max_steps, check_disk=check_disk, checkpoint_interval=checkpoint_interval,
+                checkpoint_path=checkpoint_path, checkpoint_data=checkpoint_data, resume=resume,
             )
         except CoSimulationError as exc:
             exc.result.metadata["skipped_parameters"] = rover.skipped_parameters

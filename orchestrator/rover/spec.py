@@ -65,11 +65,14 @@ class UnitSpec:
     ``port_map``: contract name -> FMU variable name or :class:`PortMapping`.
     ``parameters``: extra parameter values by FMU variable name (any parameter
     of that FMU; set after the configuration's own values).
+    ``isolate``: run the unit in a child process, so that its crash fails the run
+    instead of killing it (:mod:`orchestrator.fmi.isolated`).
     """
 
     fmu: Path | None = None
     port_map: Mapping[str, str | PortMapping] = field(default_factory=dict)
     parameters: Mapping[str, float] = field(default_factory=dict)
+    isolate: bool = False
 
     def mapping(self, contract_name: str) -> PortMapping:
         target = self.port_map.get(contract_name, contract_name)

@@ -322,7 +322,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 parameters[unit_spec.mapping("terrain_z").variable] = terrain.values[0]
         parameters.update(unit_spec.parameters)
         ports[name] = found
-        units.append(Unit(name, fmu.path, parameters))
+        units.append(Unit(name, fmu.path, parameters, isolate=unit_spec.isolate))
     if CHASSIS in fmus:
         n_param = spec.chassis.mapping("n_wheels").variable
         if n_param not in fmus[CHASSIS].variables:
