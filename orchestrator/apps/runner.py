@@ -130,7 +130,8 @@ def run_scenario(
         summary["resumed_at"] = resume["execution"].time
     if scenario.checkpoint_interval is not None:
         summary["checkpoint"] = str(checkpoint)
-        _write_json(out / "summary.json", summary)  # a killed run's folder says what it was
+        if resume is None:
+            _write_json(out / "summary.json", summary)  # a killed run's folder says what it was
     result: RunResult | None = None
     status, reason = "ok", None
     t0 = wallclock.perf_counter()
@@ -178,7 +179,7 @@ def run_scenario(
         if isinstance(exc.cause, FmuCallError):
             summary["failed_unit"], summary["failed_call"] = exc.cause.unit, exc.cause.function
         result = RunResult.from_file(csv, max_points=FIGURE_POINTS) if csv.is_file() else exc.result
-    except (ScenarioError, ConfigurationError, FmuError):
+    except (ScenarioError, ConfigurationError, FmuError, CheckpointError):
         raise  # found before the first step: nothing was computed
     except KeyboardInterrupt:
         status, reason = "failed", "interrupted"

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checkpoints import CheckpointError
 from .results import RunResult
 
 
@@ -73,14 +74,14 @@ class CsvRecorder:
 def _cut(path: Path, header: str, position: int) -> None:
     """Cut ``path`` back to ``position`` after checking that it is the file a recorder of ``header`` wrote."""
     if not path.is_file():
-        raise ValueError(f"{path}: the results file to continue is missing")
+        raise CheckpointError(f"{path}: the results file to continue is missing")
+    size = path.stat().st_size
+    if size < position:
+        raise CheckpointError(f"{path}: holds {size} bytes, the checkpoint needs the first {position}: the file was cut or replaced")
     with path.open("rb") as f:
         first = f.readline().decode("utf-8", "replace")
-    size = path.stat().st_size
     if first != header:
-        raise ValueError(f"{path}: its columns are not those of the run to continue")
-    if size < position:
-        raise ValueError(f"{path}: holds {size} bytes, the checkpoint needs the first {position}: the file was cut or replaced")
+        raise CheckpointError(f"{path}: its columns are not those of the run to continue")
     os.truncate(path, position)
 
 
