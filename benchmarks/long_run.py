@@ -45,11 +45,17 @@ def rss_mib(pid: int) -> float:
     return float("nan")
 
 
-def measure(seconds: float, wheels: int, work: Path) -> tuple[float, float, float, float]:
+def write_slalom(path: Path, seconds: float, wheels: int, output_interval: float = 0.1, run_keys: str = "") -> Path:
+    """The slalom scenario of ``seconds`` [s] at ``path``; ``run_keys`` are added to its [run] table."""
     times = [float(t) for t in range(0, int(seconds), 10)]
     values = [(0.0, 5.0, 0.0, -5.0)[k % 4] for k in range(len(times))]
-    scenario = work / f"slalom_{seconds:g}.toml"
-    scenario.write_text(SCENARIO.format(seconds=float(seconds), wheels=wheels, times=times, values=values))
+    text = SCENARIO.format(seconds=float(seconds), wheels=wheels, times=times, values=values)
+    path.write_text(text.replace("output_interval = 0.1", f"output_interval = {output_interval!r}\n{run_keys}".rstrip()))
+    return path
+
+
+def measure(seconds: float, wheels: int, work: Path) -> tuple[float, float, float, float]:
+    scenario = write_slalom(work / f"slalom_{seconds:g}.toml", seconds, wheels)
     out = work / f"run_{seconds:g}"
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "run", str(scenario), "--out", str(out), "--quiet"],
