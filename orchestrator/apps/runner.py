@@ -203,7 +203,6 @@ def run_scenario(
     return outcome
 
 
-
 def resume_run(run_dir: str | Path, *, progress: bool = True, figures: bool = True, log=print) -> RunOutcome:
     """Continue the run in ``run_dir`` that was killed, from its last checkpoint: the same scenario,
     FMUs and settings; ``results.csv`` then ends as the uninterrupted run's would (byte for byte)."""
@@ -247,6 +246,7 @@ def run_ssp(
             raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: no stopTime; give --stop")
         if step is None:
             raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: no step size (no FixedStepAlgorithm annotation); give --step")
+        created = not out.exists()
         out.mkdir(parents=True, exist_ok=True)
         summary: dict[str, Any] = {
             "status": "running", "reason": None, "solver": "co-simulation", "ssp": str(path),
@@ -259,12 +259,18 @@ def run_ssp(
                               output_path=out / "results.csv", progress=progress)
             status, reason = "ok", None
             summary.update(steps=result.metadata["steps"], fmus=result.metadata["fmus"])
-        except ConfigurationError as exc:
-            raise ConfigurationError([f"{path}: {p}" for p in exc.problems]) from None
-        except RunawayError as exc:
-            raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: {exc}; give a shorter --stop or a longer --step") from None
         except CoSimulationError as exc:
             result, status, reason = exc.result, "failed", str(exc)
+        except BaseException as exc:  # refused before the first step: leave no empty output folder behind
+            if created and out.is_dir() and not any(out.iterdir()):
+                out.rmdir()
+            if isinstance(exc, ConfigurationError):
+                raise ConfigurationError([f"{path}: {p}" for p in exc.problems]) from None
+            if isinstance(exc, RunawayError):
+                raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: {exc}; give a shorter --stop or a longer --step") from None
+            if isinstance(exc, ValueError):
+                raise SspError(f"{path}: {exc}") from None
+            raise
         summary["wall_time_s"] = wallclock.perf_counter() - t0
     return _finish(out, summary, result, status, reason, stop - archive.start_time, figures, _rover_wheels(result))
 

@@ -125,6 +125,8 @@ def load_study(path: str | Path) -> Study:
     if not isinstance(base_ref, str):
         raise ScenarioError(file, "base", "missing; expected the path of the base scenario file")
     base_file = (file.parent / base_ref).resolve()
+    if not base_file.is_file():
+        raise ScenarioError(file, "base", f"no such scenario file {base_file}")
     base = read_toml(base_file)
     keep_runs = data.get("keep_runs", False)
     if not isinstance(keep_runs, bool):

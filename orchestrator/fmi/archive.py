@@ -118,7 +118,7 @@ class FmuFile:
             safe_extract(self.path, archive, self._tmp)
         try:
             version = ElementTree.parse(self._tmp / "modelDescription.xml").getroot().get("fmiVersion")
-        except ElementTree.ParseError as exc:
+        except (ElementTree.ParseError, LookupError, UnicodeError) as exc:  # LookupError: an unknown encoding declared
             raise FmuError(f"{self.path}: malformed modelDescription.xml: {exc}") from None
         if version not in ("2.0", "3.0"):
             raise FmuError(f"{self.path}: FMI version {version} is not supported (expected 2.0 or 3.0)")

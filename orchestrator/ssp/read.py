@@ -12,6 +12,7 @@ one line naming the archive, the file inside it and the element.
 
 from __future__ import annotations
 
+import math
 import shutil
 import tempfile
 import zipfile
@@ -98,7 +99,7 @@ def _parse(path: Path, root_dir: Path, name: str) -> ET.Element:
         raise SspError(f"{path}: {name}: missing from the archive")
     try:
         return ET.parse(file).getroot()
-    except ET.ParseError as exc:
+    except (ET.ParseError, LookupError, UnicodeError) as exc:  # LookupError: an unknown encoding in the XML declaration
         raise SspError(f"{path}: {name}: not well-formed XML: {exc}") from None
 
 
@@ -174,6 +175,13 @@ def _number(path: Path, where: str, el: ET.Element, attr: str, default: float | 
         raise SspError(f"{path}: {where}: {_describe(el)}: {attr}={text!r} is not a number") from None
 
 
+def _positive(path: Path, where: str, el: ET.Element, attr: str, default: float | None) -> float | None:
+    value = _number(path, where, el, attr, default)
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        raise SspError(f"{path}: {where}: {_describe(el)}: expected a positive number for {attr}, got {el.get(attr)!r}")
+    return value
+
+
 def _read(path: Path, root_dir: Path) -> SspArchive:
     root = _parse(path, root_dir, SSD_FILE)
     where = SSD_FILE
@@ -234,14 +242,18 @@ def _read(path: Path, root_dir: Path) -> SspArchive:
         signals = [Signal(s.get("name"), s.get("element"), s.get("connector"), _number(path, where, s, "factor", 1.0),
                           _number(path, where, s, "offset", 0.0)) for s in block.findall(q(ROVER, "Signal"))] if block is not None else None
         if block is not None:
-            interval = _number(path, where, block, "interval", None)
-            bounds = [Bound(b.get("element"), b.get("connector"), _number(path, where, b, "limit", None)) for b in block.findall(q(ROVER, "Bound"))]
+            interval = _positive(path, where, block, "interval", None)
+            bounds = [Bound(b.get("element"), b.get("connector"), _positive(path, where, b, "limit", math.nan))
+                      for b in block.findall(q(ROVER, "Bound"))]
     start, stop, step = 0.0, None, None
     experiment = root.find(q(SSD, "DefaultExperiment"))
     if experiment is not None:
         start = _number(path, where, experiment, "startTime", 0.0)
         stop = _number(path, where, experiment, "stopTime", None)
+        if not math.isfinite(start) or (stop is not None and not (math.isfinite(stop) and stop > start)):
+            raise SspError(f"{path}: {where}: DefaultExperiment: expected finite times with stopTime after startTime, "
+                           f"got startTime={experiment.get('startTime')!r} stopTime={experiment.get('stopTime')!r}")
         fixed = experiment.find(f".//{q(OSP, 'FixedStepAlgorithm')}")
         if fixed is not None:
-            step = _number(path, where, fixed, "baseStepSize", None)
+            step = _positive(path, where, fixed, "baseStepSize", None)
     return SspArchive(path, root.get("name") or path.stem, System(units, connections, signals, bounds), start, stop, step, interval)
