@@ -43,6 +43,21 @@ def _static(args: argparse.Namespace) -> int:
     return 0
 
 
+def _wheel_bench(args: argparse.Namespace) -> int:
+    from .bench import format_rows, wheel_bench
+
+    rows, summary = wheel_bench(args)
+    if args.json:
+        print(json.dumps(json.loads((Path(args.out) / "bench.json").read_text()), indent=1))
+        return 0
+    print(format_rows(rows))
+    zero = summary["zero_drawbar_pull"]
+    if zero is not None:
+        print(f"zero drawbar pull at slip {zero['slip']:.4f}: torque {zero['torque']:.2f} N m, sinkage {zero['sinkage'] * 1e3:.2f} mm")
+    print(f"bench.csv, bench.json, summary.json and figures/bench.png in {args.out}/")
+    return 0
+
+
 def _usage_error(message: str) -> int:
     print(f"rover-cosim: {message}", file=sys.stderr)
     return 2
@@ -239,6 +254,21 @@ def build_parser() -> argparse.ArgumentParser:
     static.add_argument("--slip-limit", type=float, default=1.0, help="slip limit of the gradeability (default 1, the soil's limit)")
     static.add_argument("--json", action="store_true", help="print JSON instead of a table")
     static.set_defaults(handler=_static)
+
+    bench = sub.add_parser("wheel-bench", help="one wheel-suspension FMU on a virtual soil bin: slip (or torque) and slip-angle sweeps")
+    bench.add_argument("--model", default="thesis", help="wheel-soil model: thesis (SPEC §3; the default unit's)")
+    bench.add_argument("--load", type=float, help="vertical wheel load [N] (default: the 6-wheel rover's static load, 1242 N)")
+    bench.add_argument("--slips", help="imposed slips start:stop:step or one value, within [-1, 1] (default 0:0.9:0.05)")
+    bench.add_argument("--torques", type=float, nargs="+", metavar="N.m", help="imposed torques: the wheel finds its steady slip")
+    bench.add_argument("--slip-angles", type=float, nargs="+", metavar="DEG", help="slip angles [deg] (default 0)")
+    bench.add_argument("--wheel-radius", type=float, help="wheel radius [m] (default 0.5)")
+    bench.add_argument("--wheel-width", type=float, help="wheel width [m] (default 0.4)")
+    bench.add_argument("--soil", nargs="+", metavar="KEY=VALUE", help="soil values with the scenario files' [soil] keys (SI; friction_angle_deg)")
+    bench.add_argument("--speed", type=float, default=0.5, help="travel speed of the carriage [m/s] (default 0.5)")
+    bench.add_argument("--fmu", help="a wheel-suspension FMU with the contract's port names (default: fmus/WheelSuspension.fmu)")
+    bench.add_argument("--out", default="runs/wheel_bench", help="output folder (default: runs/wheel_bench)")
+    bench.add_argument("--json", action="store_true", help="print the rows as JSON")
+    bench.set_defaults(handler=_wheel_bench)
 
     run = sub.add_parser("run", help="run a scenario file or an SSP archive: results.csv, summary.json and figures/")
     run.add_argument("scenario", nargs="?", help="scenario TOML file (see scenarios/), or an SSP 1.0 archive (.ssp)")

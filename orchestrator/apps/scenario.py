@@ -391,7 +391,7 @@ def _soil_si(values: Mapping[str, float]) -> dict[str, float]:
     return out
 
 
-def _soil_values(table: Table) -> dict[str, float]:
+def soil_values(table: Table) -> dict[str, float]:
     """Soil keys of a table, checked, in SI."""
     return _soil_si(_overrides(table, _SOIL_KEYS))
 
@@ -562,7 +562,7 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
                               followed is not None)
     suspension = _suspension(top.table("suspension"))
     seats, ride_start = _ride(top.table("ride"), duration)
-    terrain, terrain_summary = read_terrain(top.table("terrain"), _soil_values)
+    terrain, terrain_summary = read_terrain(top.table("terrain"), soil_values)
     if terrain is not None and terrain.soil_regions and any(k.startswith("soil.") for v in per_wheel.values() for k in v):
         raise ScenarioError(file, "wheel", "with a soil map ([[terrain.soil]]) the map gives every wheel its soil; drop the per-wheel soil")
 

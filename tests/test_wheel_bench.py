@@ -1,0 +1,95 @@
+"""The virtual single-wheel bench: the co-simulated wheel FMU on its carriage reproduces SPEC §3 at
+the static load (T_min at zero drawbar pull, Table 5.4's sinkage), its steady states obey the
+spin balance, and bad input stops with one line."""
+
+import json
+import math
+
+import pytest
+
+from orchestrator.apps.cli import main
+from orchestrator.rover.bench import Bench, BenchPoint, run_bench, zero_drawbar_pull
+from orchestrator.rover.vehicle import Rover
+
+from .third_party.c_wheel import PORT_MAP, build_c_wheel
+
+
+@pytest.mark.parametrize("n", [4, 6, 8])
+def test_the_bench_reproduces_t_min_and_the_static_sinkage(n, fmu_dir):
+    rover = Rover.default(n)
+    static = rover.static_points()[0]
+    rows = run_bench(Bench(rover.wheels[0], fmu=fmu_dir / "WheelSuspension.fmu"), [BenchPoint(slip=s) for s in (0.1, 0.15, 0.2, 0.25)])
+    assert all(r.settled for r in rows)
+    zero = zero_drawbar_pull(rows)
+    assert zero is not None
+    # linear between 5 %-apart slips: T(s) is smooth enough there for 1e-4 of T_min
+    assert zero.torque == pytest.approx(static.minimum_torque, rel=1e-4)
+    for r in rows:
+        assert r.wheel_load == pytest.approx(static.wheel_load, rel=1e-9)  # the carriage's dead weight, however the wheel sinks
+        assert r.sinkage == pytest.approx(static.sinkage, rel=1e-9)
+        assert r.compaction_resistance == pytest.approx(static.Rc, rel=1e-9)
+        assert r.bulldozing_resistance == pytest.approx(static.Rb, rel=1e-9)
+
+
+def test_steady_states_obey_the_spin_balance_and_an_imposed_t_min_pulls_nothing(fmu_dir):
+    rover = Rover.default(6)
+    wheel = rover.wheels[0]
+    bench = Bench(wheel, fmu=fmu_dir / "WheelSuspension.fmu")
+    rows = run_bench(bench, [BenchPoint(slip=s) for s in (-0.5, -0.1, 0.0, 0.05, 0.3, 0.9)] + [BenchPoint(torque=rover.minimum_torque())])
+    for r in rows[:-1]:
+        assert r.slip == pytest.approx(r.imposed["slip"], abs=1e-5)
+        assert r.torque == pytest.approx(wheel.wheel_radius * r.gross_traction, rel=1e-4, abs=1e-3)  # J dw/dt = T - r H = 0
+    assert [r.drawbar_pull for r in rows[2:-1]] == sorted(r.drawbar_pull for r in rows[2:-1])  # DP rises with slip
+    assert rows[0].drawbar_pull < rows[1].drawbar_pull < 0.0  # braking: the carriage is held back
+    imposed = rows[-1]
+    assert abs(imposed.drawbar_pull) < 1e-6 * wheel.static_wheel_load
+    back = run_bench(bench, [BenchPoint(slip=imposed.slip)])[0]  # and that slip imposed takes T_min again
+    assert back.torque == pytest.approx(rover.minimum_torque(), rel=1e-5) and abs(back.drawbar_pull) < 1e-3
+
+
+def test_slip_angle_sweep_and_a_third_party_wheel(fmu_dir, tmp_path):
+    rover = Rover.default(6)
+    points = [BenchPoint(slip=0.2, slip_angle=math.radians(a)) for a in (0.0, 3.0, 6.0, 12.0)]
+    rows = run_bench(Bench(rover.wheels[0], fmu=fmu_dir / "WheelSuspension.fmu"), points)
+    for r, p in zip(rows, points):
+        assert r.slip_angle == pytest.approx(p.slip_angle, abs=1e-9)
+    lateral = [r.lateral_force for r in rows]
+    assert lateral[0] == pytest.approx(0.0, abs=1e-6) and lateral == sorted(lateral)
+    # the C wheel of tests/third_party, through its port map (forces in kN): the same steady state
+    theirs = run_bench(Bench(rover.wheels[0], fmu=build_c_wheel(tmp_path), port_map=PORT_MAP), [BenchPoint(slip=0.2)])[0]
+    ours = rows[0]
+    assert theirs.settled
+    assert theirs.drawbar_pull == pytest.approx(ours.drawbar_pull, rel=1e-3) and theirs.torque == pytest.approx(ours.torque, rel=1e-3)
+
+
+def test_the_command_line_writes_rows_files_and_figures(tmp_path, fmu_dir, monkeypatch, capsys):
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    out = tmp_path / "bench"
+    assert main(["wheel-bench", "--slips", "0.1:0.3:0.1", "--torques", "300", "--slip-angles", "0", "5", "--load", "1500",
+                 "--soil", "cohesion=200", "--out", str(out), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 8 and {"slip", "slip_angle", "sinkage", "drawbar_pull", "torque", "gross_traction"} <= set(rows[0])
+    assert all(r["wheel_load"] == pytest.approx(1500.0) for r in rows)
+    assert (out / "bench.csv").read_text().splitlines()[0].startswith("slip,slip_angle,sinkage,drawbar_pull,torque,gross_traction")
+    assert (out / "figures" / "bench.png").stat().st_size > 10_000
+    assert json.loads((out / "summary.json").read_text())["zero_drawbar_pull"] is not None
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--load", "0"], "--load: expected a load above the unsprung weight"),
+    (["--load", "-100"], "--load: expected a load above"),
+    (["--slips", "0:1.2:0.1"], "--slips: expected slips within [-1, 1], got 1.1"),
+    (["--slips", "-1.5"], "--slips: expected slips within [-1, 1], got -1.5"),
+    (["--slips", "0.9:0.1:0.1"], "--slips: expected start:stop:step with start <= stop"),
+    (["--model", "bekker"], "--model: expected one of thesis"),
+    (["--soil", "frobnicate=3"], "--soil: frobnicate: unknown key"),
+    (["--soil", "cohesion"], "--soil: expected KEY=VALUE with a number"),
+    (["--slip-angles", "90"], "--slip-angles: expected angles within (-90, 90) deg"),
+    (["--wheel-width", "-0.1"], "--wheel-width: expected a positive number"),
+])
+def test_bad_bench_input_stops_with_one_line(args, expected, tmp_path, capsys):
+    out = tmp_path / "bench"
+    assert main(["wheel-bench", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expected in err, err
+    assert not out.exists()
