@@ -78,3 +78,31 @@ def test_behaviour_in_slip_on_the_default_soil():
 def test_bad_model_parameters():
     with pytest.raises(ValueError, match="rebound"):
         WongReece(rebound=1.5)
+
+
+def test_the_contact_table_agrees_with_the_sinkage_solve():
+    """The table a wheel step can afford (a lookup without iteration) against :func:`contact`:
+    DP and T within 0.2 % of the load, the sinkage within 0.1 %, over loads of 300-4000 N and
+    every slip; a load beyond the table is solved exactly; no load, no sinkage."""
+    import random
+
+    from wheel_fmu.wong_reece import ContactTable, contact
+
+    soil = Soil()
+    table = ContactTable(0.5, 0.4, soil, 4000.0)
+    assert table.max_load >= 4000.0
+    rng = random.Random(7)
+    for trial in range(150):
+        load = rng.uniform(300.0, 4000.0)
+        slip = rng.uniform(-1.0, 1.0) if trial % 3 else rng.uniform(-0.1, 0.1)
+        exact = contact(load, slip, 0.5, 0.4, soil)
+        sinkage, pull, torque, _, _ = table.contact(load, slip)
+        assert sinkage == pytest.approx(exact.sinkage, rel=1e-3)
+        assert abs(pull - exact.drawbar_pull) < 2e-3 * load and abs(torque - exact.torque) < 2e-3 * load * 0.5
+    beyond = table.contact(2.0 * table.max_load, 0.3)
+    exact = contact(2.0 * table.max_load, 0.3, 0.5, 0.4, soil)
+    assert beyond[:3] == (exact.sinkage, exact.drawbar_pull, exact.torque)
+    assert table.contact(0.0, 0.2)[0] == 0.0
+    # the slip derivatives are those of the interpolant: a small step in slip moves T by them
+    _, _, t0, _, dt = table.contact(1242.0, 0.1)
+    assert table.contact(1242.0, 0.1 + 1e-6)[2] - t0 == pytest.approx(dt * 1e-6, rel=1e-6)

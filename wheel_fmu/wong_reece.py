@@ -23,6 +23,7 @@ Standard library only; SI units as in :mod:`.soil` (the same :class:`~.soil.Soil
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -178,3 +179,103 @@ def contact(wheel_load: float, slip: float, radius: float, width: float, soil: S
         previous = (z, w)
         z = candidate if lo < candidate < hi else 0.5 * (lo + hi)
     return integrals(z, slip, radius, width, soil, model)
+
+
+class ContactTable:
+    """The contact of one wheel on one soil, tabulated once, looked up in microseconds.
+
+    A wheel step cannot afford :func:`contact` (a sinkage solve over the integrals, ~0.6 ms).
+    Building the table evaluates the integrals at ``angles`` entry angles θ_f uniform over
+    [0, θ_cap] for each of ``slips`` slip nodes over [−1, 1], clustered at s = 0 as s = x|x| for
+    uniform x (the shear saturates within a few hundredths of slip there); θ_cap carries 1.5
+    ``max_load`` without slip (at most π/2, a sinkage of r). It then inverts each slip column's
+    W(θ_f), which grows with θ_f, on its cubic Hermite interpolant onto ``loads`` nodes uniform in
+    q = sqrt(W / W_top) (W_top: the least load any column carries at θ_cap, >= ``max_load``). A
+    lookup is two index computations and bilinear interpolation in (q, s): no search, no
+    iteration, the same cost at every state. A load beyond W_top falls back to :func:`contact`
+    (exact and slow: a wheel on a rock for a moment); no load gives no sinkage.
+    """
+
+    def __init__(self, radius: float, width: float, soil: Soil, max_load: float, model: WongReece = WongReece(), *,
+                 angles: int = 49, slips: int = 81, loads: int = 97) -> None:
+        self.radius, self.width, self.soil, self.model = radius, width, soil, model
+        cap = contact(1.5 * max_load, 0.0, radius, width, soil, model).entry_angle
+        thetas = [cap * i / (angles - 1) for i in range(angles)]
+        self.slips = [x * abs(x) for x in (-1.0 + 2.0 * k / (slips - 1) for k in range(slips))]
+        columns = []
+        for s in self.slips:
+            rows = [integrals(radius * (1.0 - math.cos(t)), s, radius, width, soil, model) for t in thetas]
+            values = [[r.wheel_load for r in rows], [r.drawbar_pull for r in rows], [r.torque for r in rows]]
+            columns.append((values, [_slopes(thetas, v) for v in values]))
+        self.max_load = min(values[0][-1] for values, _ in columns)  # W_top
+        self.loads = loads
+        # per load node and slip column: (sinkage, DP, T)
+        self.grid = [[_invert(thetas, c, self.max_load * (k / (loads - 1)) ** 2, radius) for c in columns] for k in range(loads)]
+
+    def contact(self, wheel_load: float, slip: float) -> tuple[float, float, float, float, float]:
+        """(sinkage [m], DP [N], T [N m], dDP/ds, dT/ds at this load) carrying ``wheel_load`` at ``slip`` (clipped to [−1, 1])."""
+        s = min(max(slip, -1.0), 1.0)
+        if wheel_load > self.max_load:
+            exact = contact(wheel_load, s, self.radius, self.width, self.soil, self.model)
+            ds = 1e-6 if s < 1.0 else -1e-6
+            near = integrals(exact.sinkage, s + ds, self.radius, self.width, self.soil, self.model)
+            return (exact.sinkage, exact.drawbar_pull, exact.torque, (near.drawbar_pull - exact.drawbar_pull) / ds,
+                    (near.torque - exact.torque) / ds)
+        nodes = self.slips
+        j = min(bisect_right(nodes, s) - 1, len(nodes) - 2)
+        span = nodes[j + 1] - nodes[j]
+        t = (s - nodes[j]) / span
+        q = (max(wheel_load, 0.0) / self.max_load) ** 0.5 * (self.loads - 1)
+        k = min(int(q), self.loads - 2)
+        f = q - k
+        lo, hi = self.grid[k], self.grid[k + 1]
+        a0, a1, b0, b1 = lo[j], lo[j + 1], hi[j], hi[j + 1]
+        g = 1.0 - f
+        z0, dp0, t0 = g * a0[0] + f * b0[0], g * a0[1] + f * b0[1], g * a0[2] + f * b0[2]
+        z1, dp1, t1 = g * a1[0] + f * b1[0], g * a1[1] + f * b1[1], g * a1[2] + f * b1[2]
+        return z0 + t * (z1 - z0), dp0 + t * (dp1 - dp0), t0 + t * (t1 - t0), (dp1 - dp0) / span, (t1 - t0) / span
+
+
+def _invert(thetas: list[float], column: tuple[list[list[float]], list[list[float]]], wheel_load: float,
+            radius: float) -> tuple[float, float, float]:
+    """(sinkage, DP, T) of one slip column where W equals ``wheel_load``: Newton on the cubic Hermite interpolants."""
+    (w, dp, tq), (dw, ddp, dtq) = column
+    if wheel_load <= 0.0:
+        return 0.0, dp[0], tq[0]
+    i = min(max(bisect_right(w, wheel_load) - 1, 0), len(w) - 2)
+    h = thetas[i + 1] - thetas[i]
+    u = (wheel_load - w[i]) / (w[i + 1] - w[i])
+    for _ in range(50):
+        value, slope = _hermite(w[i], w[i + 1], dw[i] * h, dw[i + 1] * h, u)
+        if slope <= 0.0:
+            break
+        step = (value - wheel_load) / slope
+        u = min(max(u - step, 0.0), 1.0)
+        if abs(step) < 1e-13:
+            break
+    theta = thetas[i] + u * h
+    return (radius * (1.0 - math.cos(theta)), _hermite(dp[i], dp[i + 1], ddp[i] * h, ddp[i + 1] * h, u)[0],
+            _hermite(tq[i], tq[i + 1], dtq[i] * h, dtq[i + 1] * h, u)[0])
+
+
+def _slopes(x: list[float], y: list[float]) -> list[float]:
+    """Derivatives at the nodes by centred (one-sided at the ends) second-order differences."""
+    n = len(x)
+    out = []
+    for i in range(n):
+        a, b = (0, 1) if i == 0 else ((n - 2, n - 1) if i == n - 1 else (i - 1, i + 1))
+        if 0 < i < n - 1:
+            h0, h1 = x[i] - x[a], x[b] - x[i]
+            out.append((y[b] - y[i]) / h1 * h0 / (h0 + h1) + (y[i] - y[a]) / h0 * h1 / (h0 + h1))
+        else:
+            out.append((y[b] - y[a]) / (x[b] - x[a]))
+    return out
+
+
+def _hermite(y0: float, y1: float, m0: float, m1: float, u: float) -> tuple[float, float]:
+    """Cubic Hermite on [0, 1] with end values and (scaled) end slopes: (value, d value / du)."""
+    u2 = u * u
+    u3 = u2 * u
+    value = (2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * y1 + (u3 - u2) * m1
+    slope = (6 * u2 - 6 * u) * y0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * y1 + (3 * u2 - 2 * u) * m1
+    return value, slope
