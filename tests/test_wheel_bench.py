@@ -93,3 +93,29 @@ def test_bad_bench_input_stops_with_one_line(args, expected, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and expected in err, err
     assert not out.exists()
+
+
+def test_the_bench_on_wong_reece_matches_the_model_and_shows_slip_sinkage(fmu_dir):
+    """The co-simulated Wong-Reece wheel (SPEC §10) against the model's own sinkage solve, at the
+    bench's steady states: DP and T within 0.2 % of the load; drawbar pull rising with slip over
+    0-0.9; the sinkage growing with slip from s = 0.15 on (below, the shear's lift τ sin θ in W
+    makes it dip by 0.5 mm: 39.36 mm at s = 0, 38.89 mm at s = 0.15)."""
+    from dataclasses import replace
+
+    from wheel_fmu.wong_reece import contact
+
+    wheel = replace(Rover.default(6).wheels[0], soil_model="wong_reece")
+    slips = [0.0, 0.05, 0.1, 0.15, 0.3, 0.6, 0.9]
+    rows = run_bench(Bench(wheel, fmu=fmu_dir / "WheelSuspension.fmu"), [BenchPoint(slip=s) for s in slips])
+    load = wheel.static_wheel_load
+    for r, s in zip(rows, slips):
+        assert r.settled and r.wheel_load == pytest.approx(load, rel=1e-9)
+        exact = contact(load, s, wheel.wheel_radius, wheel.wheel_width, wheel.soil)
+        assert abs(r.drawbar_pull - exact.drawbar_pull) < 2e-3 * load
+        assert abs(r.torque - exact.torque) < 2e-3 * load * wheel.wheel_radius
+        assert r.sinkage == pytest.approx(exact.sinkage, rel=1e-3)
+    pulls = [r.drawbar_pull for r in rows]
+    assert pulls == sorted(pulls)
+    sinkages = [r.sinkage for r in rows[3:]]
+    assert sinkages == sorted(sinkages) and rows[0].sinkage > rows[3].sinkage
+    assert zero_drawbar_pull(rows) is not None

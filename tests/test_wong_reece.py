@@ -106,3 +106,55 @@ def test_the_contact_table_agrees_with_the_sinkage_solve():
     # the slip derivatives are those of the interpolant: a small step in slip moves T by them
     _, _, t0, _, dt = table.contact(1242.0, 0.1)
     assert table.contact(1242.0, 0.1 + 1e-6)[2] - t0 == pytest.approx(dt * 1e-6, rel=1e-6)
+
+
+def _wr_params(**changes):
+    from dataclasses import replace
+
+    from wheel_fmu.unit import wheel_unit_defaults
+
+    return replace(wheel_unit_defaults(6), soil_model="wong_reece", **changes)
+
+
+def test_the_wheel_unit_on_wong_reece_gives_the_model_s_forces_and_mirrors_backwards():
+    """Rolling at slip s with the load of the static state: F_x,net = DP and r F_x,gross = T_s of
+    :func:`contact` (within the table's 0.2 % of the load), the sinkage that carries the load at
+    that slip; driving backwards mirrors every force; a wheel at rest without torque feels none."""
+    from wheel_fmu.unit import WheelInputs, WheelState, outputs
+    from wheel_fmu.wong_reece import contact
+
+    p = _wr_params()
+    load = p.static_wheel_load
+    for s in (0.05, 0.2, 0.6):
+        v = 0.5
+        omega = v / (1.0 - s) / p.wheel_radius
+        out = outputs(p, WheelState(0.0, 0.0, omega), WheelInputs(hub_vx=v))
+        exact = contact(load, s, p.wheel_radius, p.wheel_width, p.soil)
+        assert out.slip == pytest.approx(s, rel=1e-12) and out.wheel_load == load
+        assert abs(out.Fx_wheel - exact.drawbar_pull) < 2e-3 * load and abs(out.drawbar_pull - exact.drawbar_pull) < 2e-3 * load
+        assert abs(out.Fx_gross * p.wheel_radius - exact.torque) < 2e-3 * load * p.wheel_radius
+        assert out.sinkage == pytest.approx(exact.sinkage, rel=1e-3)
+        back = outputs(p, WheelState(0.0, 0.0, -omega), WheelInputs(hub_vx=-v))
+        assert back.Fx == pytest.approx(-out.Fx, rel=1e-12) and back.Fx_gross == pytest.approx(-out.Fx_gross, rel=1e-12)
+        assert back.sinkage == out.sinkage
+    still = outputs(p, WheelState(0.0, 0.0, 0.0), WheelInputs())
+    assert still.Fx == 0.0 and still.Fx_gross == 0.0
+
+
+def test_a_wong_reece_wheel_settles_at_rest_and_spins_up_under_torque():
+    from wheel_fmu.unit import WheelInputs, advance, initial_state, outputs
+
+    p = _wr_params()
+    state, hint, patch = initial_state(p, 0.0), 0.0, None
+    for _ in range(400):  # 2 s at rest, no torque: nothing moves
+        state, hint, patch = advance(p, state, WheelInputs(), 0.005, hint, patch)
+    assert abs(state.omega) < 1e-9
+    for _ in range(400):  # a torque below the soil's at full slip: the wheel spins up to a finite slip and holds it
+        state, hint, patch = advance(p, state, WheelInputs(torque=150.0), 0.005, hint, patch)
+    out = outputs(p, state, WheelInputs(torque=150.0), patch)
+    assert 0.0 < out.omega and out.Fx_gross * p.wheel_radius == pytest.approx(150.0, rel=1e-3)
+
+
+def test_wong_reece_with_transient_slip_is_refused():
+    with pytest.raises(ValueError, match="steady slip model only"):
+        _wr_params(transient_slip=True)

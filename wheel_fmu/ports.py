@@ -13,7 +13,8 @@ from fmu_common.ports import Port
 from fmu_common.soil_ports import SOIL_FIELDS
 
 from .soil import Soil
-from .unit import INPUT_NAMES, OUTPUT_NAMES, WheelUnitParams, wheel_unit_defaults
+from .unit import INPUT_NAMES, OUTPUT_NAMES, SOIL_MODELS, WheelUnitParams, wheel_unit_defaults
+from .wong_reece import WongReece
 
 _DEFAULTS = wheel_unit_defaults(6)
 
@@ -79,6 +80,11 @@ _UNIT_PARAMETERS = {
     "shear_damping_ratio": ("1", "Transient slip only: damping of the shear displacement rates, fraction of critical (SPEC §11)"),
 }
 _SOIL_PARAMETERS = {name: (unit, desc) for name, (unit, desc, _) in SOIL_FIELDS.items()}
+_WONG_REECE_PARAMETERS = {
+    "c1": "Wong-Reece: maximum-stress angle theta_m = (c1 + c2 s) theta_f, constant part (SPEC §10)",
+    "c2": "Wong-Reece: maximum-stress angle, slip part",
+    "rebound": "Wong-Reece: rebound ratio lambda of the exit angle",
+}
 
 _PARAMETERS = [
     *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name))) for name, (unit, desc) in _UNIT_PARAMETERS.items()),
@@ -88,12 +94,17 @@ _PARAMETERS = [
          0, variability="fixed", type="Integer"),
     Port("transient_slip", "parameter", "1", "Slip model: 0 steady (SPEC §3), 1 transient, shear displacements as states (SPEC §11)",
          0, variability="fixed", type="Integer"),
+    Port("soil_model", "parameter", "1", "Wheel-soil model: 0 the thesis' (SPEC §3), 1 Wong-Reece with slip sinkage (SPEC §10; steady slip only)",
+         0, variability="fixed", type="Integer"),
+    *(Port(f"wong_reece.{name}", "parameter", "1", desc, getattr(WongReece(), name), variability="fixed")
+      for name, desc in _WONG_REECE_PARAMETERS.items()),
 ]
 
 PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *_PARAMETERS]
 
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
-assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip"}
+assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip", "soil_model", "wong_reece"}
+assert set(_WONG_REECE_PARAMETERS) == {f.name for f in fields(WongReece)}
 assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
 assert all(getattr(Soil(), name) == start for name, (_, _, start) in SOIL_FIELDS.items())
 
@@ -104,12 +115,17 @@ def parameter_values(p: WheelUnitParams) -> dict[str, float]:
     values.update({f"soil.{name}": float(getattr(p.soil, name)) for name in _SOIL_PARAMETERS})
     if p.transient_slip:  # the FMU's default is the steady model; a third-party unit need not know the option
         values["transient_slip"] = 1
+    if p.soil_model != "thesis":  # likewise the soil model and its parameters
+        values["soil_model"] = SOIL_MODELS.index(p.soil_model)
+        values.update({f"wong_reece.{name}": float(getattr(p.wong_reece, name)) for name in _WONG_REECE_PARAMETERS})
     return values
 
 
 def params_from_values(values: dict[str, float]) -> WheelUnitParams:
     soil = Soil(**{name: values[f"soil.{name}"] for name in _SOIL_PARAMETERS})
-    return WheelUnitParams(soil=soil, transient_slip=bool(values["transient_slip"]), **{name: values[name] for name in _UNIT_PARAMETERS})
+    wong_reece = WongReece(**{name: values[f"wong_reece.{name}"] for name in _WONG_REECE_PARAMETERS})
+    return WheelUnitParams(soil=soil, transient_slip=bool(values["transient_slip"]), soil_model=SOIL_MODELS[int(values["soil_model"])],
+                           wong_reece=wong_reece, **{name: values[name] for name in _UNIT_PARAMETERS})
 
 
 def ground_soil(values: dict[str, float]) -> Soil:

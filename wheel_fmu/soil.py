@@ -121,7 +121,11 @@ def contact(wheel_load: float, radius: float, width: float, soil: Soil) -> Conta
     """
     if wheel_load <= 0.0:
         return Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    z = sinkage(wheel_load, width, 2.0 * radius, soil)
+    return contact_at_sinkage(wheel_load, sinkage(wheel_load, width, 2.0 * radius, soil), radius, width, soil)
+
+
+def contact_at_sinkage(wheel_load: float, z: float, radius: float, width: float, soil: Soil) -> Contact:
+    """The contact of :func:`contact` at a sinkage given by another model (Wong–Reece's slip sinkage)."""
     theta_f = entry_angle(z, radius)
     length = radius * theta_f
     capacity = width * length * soil.cohesion + wheel_load * math.tan(soil.friction_angle)
@@ -179,7 +183,7 @@ def slip_ratio(rim_speed: float, v_xw: float, v_eps: float) -> float:
     return -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)
 
 
-def _slip_ratio_derivative(rim_speed: float, v_xw: float, v_eps: float) -> float:
+def slip_ratio_derivative(rim_speed: float, v_xw: float, v_eps: float) -> float:
     """ds/d(r w) of :func:`slip_ratio` (one-sided where it has a kink)."""
     denominator = max(abs(rim_speed), abs(v_xw), v_eps)
     s = (rim_speed - v_xw) / denominator
@@ -242,7 +246,7 @@ def Fx_gross_and_derivative(
     if length <= 0.0:
         return 0.0, 0.0
     s = slip_ratio(rim_speed, v_xw, v_eps)
-    ds = _slip_ratio_derivative(rim_speed, v_xw, v_eps)
+    ds = slip_ratio_derivative(rim_speed, v_xw, v_eps)
     t = -v_yw / max(abs(v_xw), v_eps)
     K = soil.shear_modulus
     C = patch.shear_capacity

@@ -15,7 +15,19 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from .soil import Contact, Fx_gross_and_derivative, Soil, Traction, contact, sinkage, slip_angle, slip_ratio, traction
+from .soil import (
+    Contact,
+    Fx_gross_and_derivative,
+    Soil,
+    Traction,
+    contact,
+    contact_at_sinkage,
+    sinkage,
+    slip_angle,
+    slip_ratio,
+    slip_ratio_derivative,
+    traction,
+)
 from .transient import (
     resistance_damping,
     resistance_direction,
@@ -24,6 +36,9 @@ from .transient import (
     shear_rates,
     traction_from_shear,
 )
+from .wong_reece import ContactTable, WongReece
+
+SOIL_MODELS = ("thesis", "wong_reece")
 
 
 @dataclass(frozen=True)
@@ -36,6 +51,9 @@ class WheelUnitParams:
     ``transient_slip`` selects the transient slip model of SPEC §11 (shear
     displacements as states, :mod:`wheel_fmu.transient`) over the steady one of
     §3; ``shear_damping_ratio`` is that model's damping of the shear rates.
+    ``soil_model`` "wong_reece" replaces §3's longitudinal soil forces by SPEC §10's
+    (:mod:`wheel_fmu.wong_reece`, parameters ``wong_reece``): slip sinkage, F_x,net = DP,
+    J w' = T - T_s; the lateral force keeps §3's form on that contact. Steady slip only.
     """
 
     unsprung_mass: float = 100.0
@@ -53,6 +71,14 @@ class WheelUnitParams:
     shear_damping_ratio: float = 0.5
     transient_slip: bool = False
     soil: Soil = field(default_factory=Soil)
+    soil_model: str = "thesis"
+    wong_reece: WongReece = field(default_factory=WongReece)
+
+    def __post_init__(self) -> None:
+        if self.soil_model not in SOIL_MODELS:
+            raise ValueError(f"soil_model must be one of {', '.join(SOIL_MODELS)}, got {self.soil_model!r}")
+        if self.soil_model == "wong_reece" and self.transient_slip:
+            raise ValueError("the Wong-Reece soil model runs with the steady slip model only (the transient one relaxes §3's shear)")
 
     @property
     def static_wheel_load(self) -> float:
@@ -223,6 +249,92 @@ def net_wheel_forces(patch: Contact, Fx_gross: float, Fy_gross: float, alpha: fl
     return fx, fy
 
 
+# --- the Wong–Reece soil model (SPEC §10) -------------------------------------
+
+_TABLES: dict[tuple, ContactTable] = {}  # one per wheel and soil: the identical wheels of a rover share it
+TABLE_LOAD_RANGE = 4.0  # the table covers loads up to this many static loads; beyond, the sinkage is solved exactly
+
+
+def wong_reece_table(p: WheelUnitParams) -> ContactTable:
+    """The contact table of this wheel on its soil (built on first use, ~0.3 s)."""
+    key = (p.wheel_radius, p.wheel_width, p.soil, p.wong_reece, p.static_wheel_load)
+    table = _TABLES.get(key)
+    if table is None:
+        table = _TABLES[key] = ContactTable(p.wheel_radius, p.wheel_width, p.soil, TABLE_LOAD_RANGE * p.static_wheel_load, p.wong_reece)
+    return table
+
+
+def _wong_reece_forces(p: WheelUnitParams, load: float, rim_speed: float, v_xw: float) -> tuple[float, float, float, float]:
+    """(sinkage, F_x,gross = T_s / r, DP, dF_x,gross / d(r w)) in the wheel frame, either way of travel:
+    backwards the model is mirrored (the slip and the forces change sign).
+
+    At s = 0 the model's shear, and with it T_s, is not zero (the rim's geometry shears the soil
+    as it rolls): a torque resisting the rolling. Like §3's resistances it fades as
+    tanh(V / v_eps) with V = max(|r w|, |v|) when nothing moves, or a wheel at rest would be
+    spun backwards by the soil."""
+    v_eps = p.v_eps
+    s = slip_ratio(rim_speed, v_xw, v_eps)
+    sign = -1.0 if v_xw < 0.0 or (v_xw == 0.0 and rim_speed < 0.0) else 1.0
+    table = wong_reece_table(p)
+    z, pull, torque, _, dtorque = table.contact(load, sign * s)
+    rolling = table.contact(load, 0.0)[2]
+    moving = max(abs(rim_speed), abs(v_xw)) / v_eps
+    still = 1.0 - math.tanh(moving)
+    r = p.wheel_radius
+    slope = dtorque * slip_ratio_derivative(rim_speed, v_xw, v_eps)
+    if moving < 20.0 and abs(rim_speed) >= abs(v_xw):  # d still / d(r w), where V is the rim speed
+        slope += rolling * still * (2.0 - still) / v_eps * (1.0 if rim_speed >= 0.0 else -1.0) * sign  # tanh' = 1 - tanh^2
+    torque -= rolling * still
+    pull -= rolling / r * still
+    return z, sign * torque / r, sign * pull, slope / r
+
+
+def wheel_contact(p: WheelUnitParams, load: float) -> Contact:
+    """The load-dependent contact the spin update needs: §3's, or for Wong–Reece a patch whose
+    shear capacity bounds T_s / r at this load (its slip-dependent rest comes from the table)."""
+    if p.soil_model == "thesis":
+        return contact(load, p.wheel_radius, p.wheel_width, p.soil)
+    if load <= 0.0:
+        return Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    table = wong_reece_table(p)
+    bound = max(abs(table.contact(load, 1.0)[2]), abs(table.contact(load, -1.0)[2])) / p.wheel_radius
+    return Contact(load, 0.0, 0.0, 0.0, 1.5 * bound, 0.0, 0.0)
+
+
+def gross_and_derivative(p: WheelUnitParams, patch: Contact, rim_speed: float, v_xw: float, v_yw: float) -> tuple[float, float]:
+    """F_x,gross [N] and its derivative in the rim speed [N s/m] of the unit's soil model."""
+    if p.soil_model == "thesis":
+        return Fx_gross_and_derivative(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
+    if patch.wheel_load <= 0.0:
+        return 0.0, 0.0
+    _, force, _, slope = _wong_reece_forces(p, patch.wheel_load, rim_speed, v_xw)
+    return force, slope
+
+
+def _wong_reece_outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, fz: float, load: float) -> WheelOutputs:
+    """The outputs with SPEC §10's longitudinal forces: F_x,net = DP away from rest (the motion
+    resistance T_s / r - DP fading with tanh(v / v_eps) at rest, as §3's resistances do); the
+    lateral force of §3 on this contact. ``Rc`` is that motion resistance, ``Rb`` Eq. 3.17 at this sinkage."""
+    z_u, vz_u, omega = x[:3]
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    rim_speed = p.wheel_radius * omega
+    if load > 0.0:
+        z, f_gross, pull, _ = _wong_reece_forces(p, load, rim_speed, v_xw)
+        patch = contact_at_sinkage(load, z, p.wheel_radius, p.wheel_width, p.soil)
+    else:
+        f_gross = pull = 0.0
+        patch = Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
+    resistance = abs(f_gross - pull)
+    fx_w = f_gross - resistance * math.tanh(v_xw / p.v_eps)
+    fy_w = tr.Fy_gross + patch.bulldozing_resistance * math.sin(tr.slip_angle)
+    fx, fy = to_body_frame(fx_w, fy_w, u.steer)
+    return WheelOutputs(
+        fx, fy, fz, load, patch.sinkage, tr.slip, tr.slip_angle, omega, math.hypot(f_gross, tr.Fy_gross), f_gross, tr.Fy_gross,
+        fx_w, fy_w, resistance, patch.bulldozing_resistance, pull, z_u, patch.contact_length, vz_u,
+    )
+
+
 def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None = None) -> WheelOutputs:
     """All outputs of the unit at state ``x`` under inputs ``u``.
 
@@ -233,6 +345,8 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     hub_vx, hub_vy, steer, terrain_z = u.hub_vx, u.hub_vy, u.steer, u.terrain_z
     fz = suspension_force(p, u, z_u, vz_u)
     load = wheel_load(p, terrain_z, z_u)
+    if p.soil_model == "wong_reece":
+        return _wong_reece_outputs(p, x, u, fz, load)
     if patch is None or patch.wheel_load != load:
         patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
     v_xw, v_yw = to_wheel_frame(hub_vx, hub_vy, steer)
@@ -366,10 +480,8 @@ def _spin_step(
     lo = free - bound
     hi = free + bound
     w = min(max(omega0 if guess is None else guess, lo), hi)
-    soil = p.soil
-    v_eps = p.v_eps
     for _ in range(60):
-        F, dF = Fx_gross_and_derivative(patch, r * w, v_xw, v_yw, soil, v_eps)
+        F, dF = gross_and_derivative(p, patch, r * w, v_xw, v_yw)
         G = w - free + gain * r * F
         slope = 1.0 + gain * r * r * dF
         if G > 0.0:
@@ -432,10 +544,10 @@ def advance(
         load_1 = wheel_load(p, u.terrain_z, z_1)
         patch = cache[0]
         if patch is None or patch.wheel_load != load_g:
-            patch = contact(load_g, r, p.wheel_width, p.soil)
+            patch = wheel_contact(p, load_g)
         patch_g = patch
         if patch.wheel_load != load_1:
-            patch = contact(load_1, r, p.wheel_width, p.soil)
+            patch = wheel_contact(p, load_1)
         cache[0] = patch
         stage1, _ = _spin_step(p, omega, patch_g, v_xw, v_yw, u.torque, gdt)
         k1 = (stage1 - omega) / gdt

@@ -15,7 +15,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 
 from wheel_fmu.soil import Soil
-from wheel_fmu.unit import WheelUnitParams
+from wheel_fmu.unit import SOIL_MODELS, WheelUnitParams
 
 from ..rover.bench import Bench, BenchPoint, BenchRow, run_bench, zero_drawbar_pull
 from ..rover.spec import default_fmu_dir
@@ -24,7 +24,7 @@ from .runner import ensure_fmus
 from .scenario import soil_values
 from .tables import Table
 
-MODELS = ("thesis",)  # the Wong-Reece model of SPEC §10 is not selectable in the wheel unit yet
+MODELS = SOIL_MODELS
 COLUMNS = ("slip", "slip_angle", "sinkage", "drawbar_pull", "torque", "gross_traction", "wheel_load", "compaction_resistance",
            "bulldozing_resistance", "lateral_force", "omega", "settled", "time")
 
@@ -49,10 +49,11 @@ def parse_range(text: str, option: str) -> list[float]:
     return [round(start + k * step, 12) for k in range(count)]
 
 
-def bench_params(*, load: float | None, wheel_radius: float | None, wheel_width: float | None, soil: dict[str, float]) -> WheelUnitParams:
+def bench_params(*, load: float | None, wheel_radius: float | None, wheel_width: float | None, soil: dict[str, float],
+                 model: str = "thesis") -> WheelUnitParams:
     """The default wheel of the 6-wheel rover with the bench's changes; the carriage carries load - m_u g."""
     params = Rover.default(6).wheels[0]
-    changes: dict[str, object] = {}
+    changes: dict[str, object] = {"soil_model": model}
     if wheel_radius is not None:
         changes["wheel_radius"] = _positive(wheel_radius, "--wheel-radius")
         changes["spin_inertia"] = params.spin_inertia * (wheel_radius / params.wheel_radius) ** 2
@@ -137,9 +138,9 @@ def format_rows(rows: list[BenchRow]) -> str:
 def wheel_bench(args) -> tuple[list[BenchRow], dict]:
     """The ``wheel-bench`` command's work: options checked, sweep run, files written."""
     if args.model not in MODELS:
-        raise _bad("--model", f"expected one of {', '.join(MODELS)} (the Wong-Reece model of SPEC §10 is not "
-                            f"selectable in the wheel unit yet), got {args.model!r}")
-    params = bench_params(load=args.load, wheel_radius=args.wheel_radius, wheel_width=args.wheel_width, soil=parse_soil(args.soil or []))
+        raise _bad("--model", f"expected one of {', '.join(MODELS)}, got {args.model!r}")
+    params = bench_params(load=args.load, wheel_radius=args.wheel_radius, wheel_width=args.wheel_width, soil=parse_soil(args.soil or []),
+                          model=args.model)
     slips = [] if args.torques and args.slips is None else parse_range(args.slips or "0:0.9:0.05", "--slips")
     points = bench_points(slips, args.torques or [], args.slip_angles or [0.0])
     if args.fmu is None:

@@ -73,6 +73,7 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.resume is not None:
         given = [f for f, v in (("a scenario", args.scenario), ("--wheels", args.wheels), ("--step", args.step), ("--slip-model", args.slip_model),
+                                ("--soil-model", args.soil_model),
                                 ("--reference", args.reference), ("--out", args.out), ("--checkpoint-every", args.checkpoint_every),
                                 ("--stop", args.stop)) if v not in (None, False)]
         if given:
@@ -84,8 +85,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         raise ValueError("give a scenario file or an SSP archive to run, or --resume RUN_DIR")
     if _is_ssp(args.scenario):
-        if args.wheels is not None or args.reference or args.animate or args.slip_model:
-            raise ValueError(f"{args.scenario}: --wheels, --reference, --animate and --slip-model apply to scenario files, not to an SSP archive")
+        if args.wheels is not None or args.reference or args.animate or args.slip_model or args.soil_model:
+            raise ValueError(f"{args.scenario}: --wheels, --reference, --animate, --slip-model and --soil-model apply to scenario files, "
+                             "not to an SSP archive")
         out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
         outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
         _report_run(args, out)
@@ -93,7 +95,7 @@ def _run(args: argparse.Namespace) -> int:
         return _exit_code(outcome)
     if args.stop is not None:
         raise ValueError(f"{args.scenario}: --stop applies to SSP archives; a scenario's duration is its [run] duration")
-    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model)
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model)
     if args.checkpoint_every is not None:
         scenario = with_checkpoints(scenario, args.checkpoint_every)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
@@ -141,7 +143,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
     from .export import export_ssp
     from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model)
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model)
     try:
         path = export_ssp(scenario, Path(args.out))
     except (ConfigurationError, FmuError) as exc:
@@ -240,6 +242,8 @@ def _overrides(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--wheels", type=int, help="wheel count, overriding the file's; N-dependent defaults are re-derived")
     parser.add_argument("--slip-model", choices=("steady", "transient"),
                         help="every wheel's slip model, over the file's: steady (SPEC §3, default) or transient (SPEC §11)")
+    parser.add_argument("--soil-model", choices=("thesis", "wong_reece"),
+                        help="every wheel's soil model, over the file's: thesis (SPEC §3, default) or wong_reece (SPEC §10)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -256,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     static.set_defaults(handler=_static)
 
     bench = sub.add_parser("wheel-bench", help="one wheel-suspension FMU on a virtual soil bin: slip (or torque) and slip-angle sweeps")
-    bench.add_argument("--model", default="thesis", help="wheel-soil model: thesis (SPEC §3; the default unit's)")
+    bench.add_argument("--model", default="thesis", help="wheel-soil model: thesis (SPEC §3) or wong_reece (SPEC §10, slip sinkage)")
     bench.add_argument("--load", type=float, help="vertical wheel load [N] (default: the 6-wheel rover's static load, 1242 N)")
     bench.add_argument("--slips", help="imposed slips start:stop:step or one value, within [-1, 1] (default 0:0.9:0.05)")
     bench.add_argument("--torques", type=float, nargs="+", metavar="N.m", help="imposed torques: the wheel finds its steady slip")

@@ -24,6 +24,8 @@ from suspension_fmu.laws import LAWS, DampingLaw
 from terrain_fmu.ground import GroundPlane, ground
 from terrain_fmu.surface import Terrain
 from wheel_fmu.soil import Soil
+from wheel_fmu.unit import SOIL_MODELS
+from wheel_fmu.wong_reece import WongReece
 
 from ..rover.inputs import DriveInputs, PathFollowing, Schedule, SpeedHold, YawRateHold
 from ..rover.run import COUPLINGS, EXTRAPOLATIONS
@@ -50,6 +52,7 @@ _CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "
                  "half_track_left", "half_track_right", "roll_arm", "pitch_arm", "gravity"}
 _WHEEL_KEYS = {"natural_frequency", "damping_ratio", "wheel_radius", "wheel_width", "spin_inertia", "suspension_stiffness",
                "suspension_damping", "radial_stiffness", "sprung_load", "v_eps", "max_substep", "spin_tolerance"}
+_WONG_REECE_KEYS = ("wong_reece_c1", "wong_reece_c2", "wong_reece_rebound")
 _SOIL_KEYS = {"n", "k_c", "k_phi", "cohesion", "friction_angle", "friction_angle_deg", "unit_weight", "shear_modulus", "K_c", "K_gamma"}
 _SIGNED = {"roll_arm", "pitch_arm"}
 _POSITIVE = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "wheel_radius", "wheel_width",
@@ -149,9 +152,10 @@ class Scenario:
             unit_soil = _soil_si({k[5:]: values.pop(k) for k in list(values) if k.startswith("soil.")})
             if unit_soil:
                 values["soil"] = replace(soil, **unit_soil)
-            per_wheel[index] = values
+            per_wheel[index] = _wong_reece(values)
         try:
-            return Rover.default(self.n_wheels, soil=soil, chassis=self.chassis_overrides, wheels=self.wheel_overrides, wheel=per_wheel)
+            return Rover.default(self.n_wheels, soil=soil, chassis=self.chassis_overrides, wheels=_wong_reece(self.wheel_overrides),
+                                 wheel=per_wheel)
         except (TypeError, ValueError) as exc:
             raise ScenarioError(self.file, "vehicle", str(exc)) from None
 
@@ -396,13 +400,29 @@ def soil_values(table: Table) -> dict[str, float]:
     return _soil_si(_overrides(table, _SOIL_KEYS))
 
 
-def _wheel_overrides(table: Table) -> dict[str, float | bool]:
-    """A wheel table: the numeric overrides and ``slip_model`` (SPEC §3 steady or §11 transient)."""
+def _wheel_overrides(table: Table) -> dict[str, float | bool | str]:
+    """A wheel table: the numeric overrides, ``slip_model`` (SPEC §3 steady or §11 transient) and
+    ``soil_model`` (SPEC §3 thesis or §10 wong_reece, with ``wong_reece_c1/c2/rebound``)."""
     slip_model = table.string("slip_model", None, choices=SLIP_MODELS)
-    values: dict[str, float | bool] = dict(_overrides(table, _WHEEL_KEYS))
+    soil_model = table.string("soil_model", None, choices=SOIL_MODELS)
+    wong_reece = {key: table.number(key, minimum=0.0) for key in _WONG_REECE_KEYS if table.has(key)}
+    if "wong_reece_rebound" in wong_reece and wong_reece["wong_reece_rebound"] > 1.0:
+        raise table.error("wong_reece_rebound", f"expected a rebound ratio within [0, 1], got {wong_reece['wong_reece_rebound']}")
+    values: dict[str, float | bool | str] = dict(_overrides(table, _WHEEL_KEYS))
     if slip_model is not None:
         values["transient_slip"] = slip_model == "transient"
-    return values
+    if soil_model is not None:
+        values["soil_model"] = soil_model
+    return {**values, **wong_reece}
+
+
+def _wong_reece(values: dict[str, Any]) -> dict[str, Any]:
+    """``values`` with its ``wong_reece_*`` keys gathered into the unit's WongReece parameters."""
+    out = {k: v for k, v in values.items() if k not in _WONG_REECE_KEYS}
+    given = {k[len("wong_reece_"):]: v for k, v in values.items() if k in _WONG_REECE_KEYS}
+    if given:
+        out["wong_reece"] = WongReece(**given)
+    return out
 
 
 def _overrides(table: Table, allowed: set[str]) -> dict[str, float]:
@@ -454,21 +474,29 @@ def with_checkpoints(scenario: Scenario, interval: float) -> Scenario:
 
 
 def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: float | None = None,
-                  slip_model: str | None = None) -> Scenario:
-    """Read and check a scenario file; ``n_wheels`` / ``step_size`` / ``slip_model`` (every
-    wheel's) override the file's.
+                  slip_model: str | None = None, soil_model: str | None = None) -> Scenario:
+    """Read and check a scenario file; ``n_wheels`` / ``step_size`` / ``slip_model`` and
+    ``soil_model`` (every wheel's) override the file's.
 
     A different wheel count re-derives every N-dependent default (SPEC §2).
     """
     file = Path(path)
     scenario = scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size)
-    if slip_model is None:
+    changes: dict[str, Any] = {}
+    if slip_model is not None:
+        if slip_model not in SLIP_MODELS:
+            raise ScenarioError(file, "wheel.slip_model", f"expected one of {', '.join(SLIP_MODELS)}, got {slip_model!r}")
+        changes["transient_slip"] = slip_model == "transient"
+    if soil_model is not None:
+        if soil_model not in SOIL_MODELS:
+            raise ScenarioError(file, "wheel.soil_model", f"expected one of {', '.join(SOIL_MODELS)}, got {soil_model!r}")
+        changes["soil_model"] = soil_model
+    if not changes:
         return scenario
-    if slip_model not in SLIP_MODELS:
-        raise ScenarioError(file, "wheel.slip_model", f"expected one of {', '.join(SLIP_MODELS)}, got {slip_model!r}")
-    transient = slip_model == "transient"
-    per_wheel = {ref: {**values, "transient_slip": transient} for ref, values in scenario.per_wheel.items()}
-    return replace(scenario, wheel_overrides={**scenario.wheel_overrides, "transient_slip": transient}, per_wheel=per_wheel)
+    per_wheel = {ref: {**values, **changes} for ref, values in scenario.per_wheel.items()}
+    scenario = replace(scenario, wheel_overrides={**scenario.wheel_overrides, **changes}, per_wheel=per_wheel)
+    scenario.rover()  # a combination the wheels refuse (Wong-Reece with transient slip) fails here, naming the file
+    return scenario
 
 
 def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:
