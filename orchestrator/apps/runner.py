@@ -185,7 +185,8 @@ def run_scenario(
         status, reason = "failed", "interrupted"
     except Exception as exc:  # anything else still leaves a summary behind
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
-    summary["wall_time_s"] = wallclock.perf_counter() - t0
+    # a resumed run's wall time is that of every segment: the real-time factor is the whole run's
+    summary["wall_time_s"] = wallclock.perf_counter() - t0 + (resume["wall_time_s"] if resume is not None else 0.0)
     outcome = _finish(out, summary, result, status, reason, scenario.duration, figures, scenario.n_wheels)
     steered = scenario.path is not None or scenario.yaw_rate is not None or scenario.steering not in ("front", "double", "none")
     extra = scenario.terrain is not None or steered or scenario.suspension is not None

@@ -122,8 +122,9 @@ def simulate(
         "fmus": {u.name: {"path": str(u.fmu.path), "sha256": _sha256(u.fmu.path)} for u in execution.bound.units},
     }
     try:
-        if checkpoint_every is not None and execution.serialization_problems():
-            raise ConfigurationError([f"checkpoint_interval: {p}" for p in execution.serialization_problems()])
+        unserializable = execution.serialization_problems() if checkpoint_every is not None else []
+        if unserializable:
+            raise ConfigurationError([f"checkpoint_interval: {p}" for p in unserializable])
         if resume is not None:
             _check_resumable(resume, settings, metadata["fmus"])
         recorder = Recorder(execution.signal_names, interval=every * step_size, start_time=start_time, path=output_path,
@@ -148,11 +149,9 @@ def simulate(
     t_wall = wallclock.perf_counter()
     observers = [SignalGuard(execution), recorder, *([bar] if bar else [])]
     try:
-        if resume is None:
-            execution.observers = observers
-            execution.initialize()
-        else:  # the start was recorded by the run that wrote the checkpoint
-            execution.initialize()
+        execution.observers = observers if resume is None else []  # a resumed run's start was recorded before
+        execution.initialize()
+        if resume is not None:
             execution.resume(resume["execution"])
             execution.observers = observers
             if bar is not None:
