@@ -182,3 +182,31 @@ def test_an_isolated_unit_whose_step_fails_reports_it_like_one_in_process(tmp_pa
     code, summary, result = _run(tmp_path, text, fmus_env)
     assert code == 1 and summary["reason"] == "wheel3: fmi2DoStep returned Error at t = 1 s"
     assert len(result.time) == 21
+
+
+def test_after_an_isolated_unit_crashes_every_instance_is_freed_and_its_process_reaped(tmp_path, fmu_dir, monkeypatch):
+    from orchestrator.fmi import isolated
+
+    crashing = build_c_wheel(tmp_path / "c", model_identifier="Crashing", defines={"FAULT_ON_STEP": "0.5", "FAULT_SEGV": "1"})
+    f = tmp_path / "s.toml"
+    f.write_text(SHORT + f'\n[units.wheel2]\nfmu = "{crashing}"\nisolate = true\nport_map = {_port_map_toml()}\n')
+    scenario = load_scenario(f)
+    system = scenario.system(fmu_dir)
+    freed, children = [], []
+    in_process, child = fmi.instance.Fmi2Instance.terminate_and_free, isolated.IsolatedInstance.terminate_and_free
+
+    def counting(self):
+        freed.append(self.name)
+        return in_process(self)
+
+    def reaping(self):
+        children.append(self)
+        return child(self)
+
+    monkeypatch.setattr(fmi.instance.Fmi2Instance, "terminate_and_free", counting)
+    monkeypatch.setattr(isolated.IsolatedInstance, "terminate_and_free", reaping)
+    with pytest.raises(CoSimulationError, match="wheel2: fmi2DoStep returned Fatal at t = 0.5 s: .* killed by SIGSEGV") as info:
+        run_cosimulation(system, scenario.inputs(system.rover), stop_time=3.0)
+    assert info.value.result.time[-1] == pytest.approx(0.5)
+    assert sorted(freed) == sorted(["chassis", *(f"wheel{i}" for i in (1, 3, 4, 5, 6)), "driver"])
+    assert [c.name for c in children] == ["wheel2"] and children[0]._process.returncode == -signal.SIGSEGV
