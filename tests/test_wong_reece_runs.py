@@ -25,7 +25,7 @@ def test_a_thesis_maneuver_on_wong_reece_against_its_reference(name, n, fmu_dir)
     assert co.time[-1] == pytest.approx(scenario.duration)
     for signal in ("chassis.X", "chassis.Y", "chassis.yaw", "chassis.vx"):
         ours = np.interp(ref.time, co.time, co[signal])
-        span = max(np.ptp(ref[signal]), 1e-9)
+        span = max(np.ptp(ref[signal]), 1e-6)  # a straight run's Y and yaw stay 0 up to round-off: 1e-9 m, 1e-9 rad then
         assert np.abs(ours - ref[signal]).max() <= 1e-3 * span, signal  # 0.1 % of range, as for the thesis model
     # slip sinkage: the sinkage follows the slip (constant on the thesis model at a constant load)
     assert np.ptp(co["wheel1.sinkage"]) > 1e-4
