@@ -62,7 +62,14 @@ class IsolatedInstance(Instance):
         os.close(from_child_w)
         self._send_conn = Connection(to_child_w, readable=False)
         self._recv_conn = Connection(from_child_r, writable=False)
-        self._call("sync", "Instantiate")
+        try:
+            self._call("sync", "Instantiate")
+        except FmuCallError:  # the child could not open or instantiate the FMU: let it go before reporting
+            try:
+                self.terminate_and_free()
+            except FmuCallError:
+                pass
+            raise
 
     # --- the wire ------------------------------------------------------------
     def _call(self, op: str, function: str, *args):
