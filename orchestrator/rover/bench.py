@@ -26,7 +26,7 @@ from wheel_fmu.unit import WheelUnitParams
 
 from ..cosim import Execution, System, Unit
 from ..fmi import FmuFile
-from .spec import PortMapping, default_fmu_dir
+from .spec import PortMapping, UnitSpec, default_fmu_dir
 
 WINDOW = 0.25  # [s] means compared between two successive windows
 MAX_TIME = 40.0  # [s] per point before it is reported as not settled
@@ -94,8 +94,7 @@ class Bench:
     port_map: Mapping[str, str | PortMapping] = field(default_factory=dict)
 
     def mapping(self, name: str) -> PortMapping:
-        target = self.port_map.get(name, name)
-        return target if isinstance(target, PortMapping) else PortMapping(target)
+        return UnitSpec(port_map=self.port_map).mapping(name)
 
 
 def run_bench(bench: Bench, points: Iterable[BenchPoint]) -> list[BenchRow]:
