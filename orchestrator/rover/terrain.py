@@ -64,7 +64,10 @@ def load_height_map(file: str | Path, *, dx: float, dy: float, origin: tuple[flo
                     height_scale: float = 1.0, height_offset: float = 0.0) -> HeightMap:
     """The height map in ``file`` on a grid of spacing ``dx``, ``dy`` [m] from ``origin``."""
     file = Path(file)
-    grid = read_grid(file) * height_scale + height_offset
+    with np.errstate(over="ignore", invalid="ignore"):
+        grid = read_grid(file) * height_scale + height_offset
+    if not np.isfinite(grid).all():
+        raise HeightMapError(file, f"height_scale {height_scale:g} and height_offset {height_offset:g} make heights overflow")
     try:
         return HeightMap(tuple(tuple(row) for row in grid.tolist()), dx, dy, *origin)
     except ValueError as exc:
