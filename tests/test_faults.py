@@ -63,23 +63,29 @@ def test_a_unit_returning_an_error_status(tmp_path, fmus_env, status, label):
     assert (tmp_path / "out" / "figures" / "trajectory.png").is_file()
 
 
+def _record_frees(monkeypatch, cls) -> list:
+    """The instances of ``cls`` freed from now on, in order (each still freed as before)."""
+    freed = []
+    original = cls.terminate_and_free
+
+    def recording(self):
+        freed.append(self)
+        return original(self)
+
+    monkeypatch.setattr(cls, "terminate_and_free", recording)
+    return freed
+
+
 def test_every_instance_is_freed_after_a_failure(tmp_path, fmu_dir, monkeypatch):
     faulty = build_c_wheel(tmp_path / "c", model_identifier="Faulty", defines={"FAULT_ON_STEP": "0.5", "FAULT_STATUS": "fmi2Error"})
     f = tmp_path / "s.toml"
     f.write_text(SHORT + f'\n[units.wheel2]\nfmu = "{faulty}"\nport_map = {_port_map_toml()}\n')
     scenario = load_scenario(f)
     system = scenario.system(fmu_dir)
-    freed = []
-    original = fmi.Instance.terminate_and_free
-
-    def counting(self):
-        freed.append(self.name)
-        return original(self)
-
-    monkeypatch.setattr(fmi.instance.Fmi2Instance, "terminate_and_free", counting)
+    freed = _record_frees(monkeypatch, fmi.instance.Fmi2Instance)
     with pytest.raises(CoSimulationError):
         run_cosimulation(system, scenario.inputs(system.rover), stop_time=3.0)
-    assert sorted(freed) == sorted(["chassis", *(f"wheel{i}" for i in range(1, 7)), "driver"])
+    assert sorted(i.name for i in freed) == sorted(["chassis", *(f"wheel{i}" for i in range(1, 7)), "driver"])
 
 
 def test_an_exception_inside_a_python_unit(tmp_path, fmus_env):
@@ -192,21 +198,10 @@ def test_after_an_isolated_unit_crashes_every_instance_is_freed_and_its_process_
     f.write_text(SHORT + f'\n[units.wheel2]\nfmu = "{crashing}"\nisolate = true\nport_map = {_port_map_toml()}\n')
     scenario = load_scenario(f)
     system = scenario.system(fmu_dir)
-    freed, children = [], []
-    in_process, child = fmi.instance.Fmi2Instance.terminate_and_free, isolated.IsolatedInstance.terminate_and_free
-
-    def counting(self):
-        freed.append(self.name)
-        return in_process(self)
-
-    def reaping(self):
-        children.append(self)
-        return child(self)
-
-    monkeypatch.setattr(fmi.instance.Fmi2Instance, "terminate_and_free", counting)
-    monkeypatch.setattr(isolated.IsolatedInstance, "terminate_and_free", reaping)
+    freed = _record_frees(monkeypatch, fmi.instance.Fmi2Instance)
+    children = _record_frees(monkeypatch, isolated.IsolatedInstance)
     with pytest.raises(CoSimulationError, match="wheel2: fmi2DoStep returned Fatal at t = 0.5 s: .* killed by SIGSEGV") as info:
         run_cosimulation(system, scenario.inputs(system.rover), stop_time=3.0)
     assert info.value.result.time[-1] == pytest.approx(0.5)
-    assert sorted(freed) == sorted(["chassis", *(f"wheel{i}" for i in (1, 3, 4, 5, 6)), "driver"])
+    assert sorted(i.name for i in freed) == sorted(["chassis", *(f"wheel{i}" for i in (1, 3, 4, 5, 6)), "driver"])
     assert [c.name for c in children] == ["wheel2"] and children[0]._process.returncode == -signal.SIGSEGV

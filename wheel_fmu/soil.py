@@ -55,6 +55,9 @@ class Contact(NamedTuple):
     bulldozing_resistance: float  # R_b [N]
 
 
+NO_CONTACT = Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # a lifted wheel
+
+
 class Traction(NamedTuple):
     """Slip-dependent gross traction of one wheel, in the wheel frame."""
 
@@ -120,7 +123,7 @@ def contact(wheel_load: float, radius: float, width: float, soil: Soil) -> Conta
     A lifted wheel (W <= 0) has no sinkage, no contact and no resistances.
     """
     if wheel_load <= 0.0:
-        return Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return NO_CONTACT
     return contact_at_sinkage(wheel_load, sinkage(wheel_load, width, 2.0 * radius, soil), radius, width, soil)
 
 

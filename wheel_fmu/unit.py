@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from .soil import (
+    NO_CONTACT,
     Contact,
     Fx_gross_and_derivative,
     Soil,
@@ -277,7 +278,7 @@ def _wong_reece_forces(p: WheelUnitParams, load: float, rim_speed: float, v_xw: 
     sign = -1.0 if v_xw < 0.0 or (v_xw == 0.0 and rim_speed < 0.0) else 1.0
     table = wong_reece_table(p)
     z, pull, torque, _, dtorque = table.contact(load, sign * s)
-    rolling = table.contact(load, 0.0)[2]
+    rolling = table.rolling_torque(load)
     moving = max(abs(rim_speed), abs(v_xw)) / v_eps
     still = 1.0 - math.tanh(moving)
     r = p.wheel_radius
@@ -295,7 +296,7 @@ def wheel_contact(p: WheelUnitParams, load: float) -> Contact:
     if p.soil_model == "thesis":
         return contact(load, p.wheel_radius, p.wheel_width, p.soil)
     if load <= 0.0:
-        return Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return NO_CONTACT
     table = wong_reece_table(p)
     bound = max(abs(table.contact(load, 1.0)[2]), abs(table.contact(load, -1.0)[2])) / p.wheel_radius
     return Contact(load, 0.0, 0.0, 0.0, 1.5 * bound, 0.0, 0.0)
@@ -323,7 +324,7 @@ def _wong_reece_outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, fz: f
         patch = contact_at_sinkage(load, z, p.wheel_radius, p.wheel_width, p.soil)
     else:
         f_gross = pull = 0.0
-        patch = Contact(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        patch = NO_CONTACT
     tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
     resistance = abs(f_gross - pull)
     fx_w = f_gross - resistance * math.tanh(v_xw / p.v_eps)

@@ -211,6 +211,13 @@ class ContactTable:
         self.loads = loads
         # per load node and slip column: (sinkage, DP, T)
         self.grid = [[_invert(thetas, c, self.max_load * (k / (loads - 1)) ** 2, radius) for c in columns] for k in range(loads)]
+        self._rolling = (math.nan, 0.0)  # (load, T at s = 0): a wheel step asks for it at one load many times
+
+    def rolling_torque(self, wheel_load: float) -> float:
+        """T [N m] at zero slip carrying ``wheel_load``: the torque the rim's geometry needs to roll."""
+        if wheel_load != self._rolling[0]:
+            self._rolling = (wheel_load, self.contact(wheel_load, 0.0)[2])
+        return self._rolling[1]
 
     def contact(self, wheel_load: float, slip: float) -> tuple[float, float, float, float, float]:
         """(sinkage [m], DP [N], T [N m], dDP/ds, dT/ds at this load) carrying ``wheel_load`` at ``slip`` (clipped to [−1, 1])."""

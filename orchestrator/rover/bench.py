@@ -108,58 +108,71 @@ def run_bench(bench: Bench, points: Iterable[BenchPoint]) -> list[BenchRow]:
 
 
 def _run_point(bench: Bench, fmu: FmuFile, point: BenchPoint) -> BenchRow:
-    p = bench.params
-    r, v_ref = p.wheel_radius, bench.speed
-    cos_a = math.cos(point.slip_angle)
+    rim, carriage = _speeds(point, bench.speed)
+    with Execution(System([Unit("wheel", fmu.path, _parameters(bench, fmu, rim))]), files={fmu.path: fmu}) as execution:
+        execution.initialize()
+        means, settled = _steady_state(execution, _Ports(execution, bench), bench, point, rim, carriage)
+    m = {**dict.fromkeys(OPTIONAL_OUTPUTS, math.nan), "slip_angle": point.slip_angle, **means}
+    c, s = math.cos(point.slip_angle), math.sin(point.slip_angle)
+    return BenchRow(m["slip"], m["slip_angle"], m["sinkage"], m["Fx"] * c + m["Fy"] * s, m["torque"], m["Fx_gross"], m["wheel_load"],
+                    m["Rc"], m["Rb"], m["Fy"] * c - m["Fx"] * s, m["omega"], settled, execution.time,
+                    {"slip": point.slip, "torque": point.torque, "slip_angle": point.slip_angle, "speed": carriage})
+
+
+def _speeds(point: BenchPoint, v_ref: float) -> tuple[float, float]:
+    """(rim speed, carriage speed) [m/s] of a point (the module docstring says how slip maps onto them)."""
     if point.slip is None:
         rim, ground = v_ref, v_ref
     elif point.slip >= 0.0:
         rim, ground = v_ref, v_ref * (1.0 - point.slip)
     else:
         rim, ground = v_ref * (1.0 + point.slip), v_ref
-    carriage = ground / cos_a  # the wheel-frame longitudinal speed is ``ground``
+    return rim, ground / math.cos(point.slip_angle)  # the wheel-frame longitudinal speed is ``ground``
+
+
+def _parameters(bench: Bench, fmu: FmuFile, rim: float) -> dict[str, float]:
+    """The wheel's parameters by FMU variable, raw, spinning at the rim speed from the start."""
     parameters = {}
-    for name, value in {**wheel_ports.parameter_values(p), "omega0": rim / r}.items():
+    for name, value in {**wheel_ports.parameter_values(bench.params), "omega0": rim / bench.params.wheel_radius}.items():
         variable = fmu.variables.get(bench.mapping(name).variable)
         if variable is not None and variable.causality == "parameter":  # a third-party unit may lack some
             parameters[variable.name] = value / variable.factor if variable.is_real else value
-    with Execution(System([Unit("wheel", fmu.path, parameters)]), files={fmu.path: fmu}) as execution:
-        execution.initialize()
-        io = _Ports(execution, bench)
-        carriage_mass = p.sprung_load / p.gravity
-        gain_p, gain_i = 2.0 * p.spin_inertia * SPIN_BANDWIDTH, p.spin_inertia * SPIN_BANDWIDTH**2
-        hub_z = hub_vz = integral = 0.0
-        torque = point.torque or 0.0
-        windows: list[dict[str, float]] = []
-        sums = dict.fromkeys((*io.outputs, "torque"), 0.0)
-        per_window = max(1, round(WINDOW / bench.step))
-        k = 0
-        while True:
-            io.set(hub_z=hub_z, hub_vz=hub_vz, hub_vx=carriage, hub_vy=0.0, steer=point.slip_angle, torque=torque)
-            execution.step(bench.step)
-            k += 1
-            out = io.get()
-            hub_vz += (out["Fz"] - p.sprung_load) / carriage_mass * bench.step  # the dead weight on the suspension
-            hub_z += hub_vz * bench.step
-            if point.slip is not None:
-                error = rim / r - out["omega"]
-                integral += error * bench.step
-                torque = gain_p * error + gain_i * integral
-            for name, value in out.items():
-                sums[name] += value
-            sums["torque"] += torque
-            if k % per_window:
-                continue
-            windows.append({n: s / per_window for n, s in sums.items()})
-            sums = dict.fromkeys(sums, 0.0)
-            settled = len(windows) >= 3 and _agree(windows[-2], windows[-1])
-            if settled or execution.time >= MAX_TIME:
-                break
-    m = {**dict.fromkeys(OPTIONAL_OUTPUTS, math.nan), "slip_angle": point.slip_angle, **windows[-1]}
-    c, s = math.cos(point.slip_angle), math.sin(point.slip_angle)
-    return BenchRow(m["slip"], m["slip_angle"], m["sinkage"], m["Fx"] * c + m["Fy"] * s, m["torque"], m["Fx_gross"], m["wheel_load"],
-                    m["Rc"], m["Rb"], m["Fy"] * c - m["Fx"] * s, m["omega"], settled, execution.time,
-                    {"slip": point.slip, "torque": point.torque, "slip_angle": point.slip_angle, "speed": carriage})
+    return parameters
+
+
+def _steady_state(execution: Execution, io: _Ports, bench: Bench, point: BenchPoint, rim: float,
+                  carriage: float) -> tuple[dict[str, float], bool]:
+    """Step the rig until two successive windows' means agree (or MAX_TIME): the last window's means."""
+    p = bench.params
+    carriage_mass = p.sprung_load / p.gravity
+    gain_p, gain_i = 2.0 * p.spin_inertia * SPIN_BANDWIDTH, p.spin_inertia * SPIN_BANDWIDTH**2
+    hub_z = hub_vz = integral = 0.0
+    torque = point.torque or 0.0
+    windows: list[dict[str, float]] = []
+    sums = dict.fromkeys((*io.outputs, "torque"), 0.0)
+    per_window = max(1, round(WINDOW / bench.step))
+    k = 0
+    while True:
+        io.set(hub_z=hub_z, hub_vz=hub_vz, hub_vx=carriage, hub_vy=0.0, steer=point.slip_angle, torque=torque)
+        execution.step(bench.step)
+        k += 1
+        out = io.get()
+        hub_vz += (out["Fz"] - p.sprung_load) / carriage_mass * bench.step  # the dead weight on the suspension
+        hub_z += hub_vz * bench.step
+        if point.slip is not None:
+            error = rim / p.wheel_radius - out["omega"]
+            integral += error * bench.step
+            torque = gain_p * error + gain_i * integral
+        for name, value in out.items():
+            sums[name] += value
+        sums["torque"] += torque
+        if k % per_window:
+            continue
+        windows.append({n: s / per_window for n, s in sums.items()})
+        sums = dict.fromkeys(sums, 0.0)
+        settled = len(windows) >= 3 and _agree(windows[-2], windows[-1])
+        if settled or execution.time >= MAX_TIME:
+            return windows[-1], settled
 
 
 def _agree(a: Mapping[str, float], b: Mapping[str, float]) -> bool:
