@@ -1,20 +1,24 @@
 """Speed of the co-simulation: front steering for 30 s, as medians of several runs.
 
 For each wheel count it prints the wall time, the real-time factor (simulated
-s / wall s) and the microseconds per macro step of
+s / wall s), the microseconds per macro step and the largest error against the
+monolithic reference (% of range over X, Y, yaw, v_x) of
 
-- our master running the built FMUs (and, from one instrumented run, the
+- our master running the built FMUs with the scenario's default error-controlled
+  steps, and at fixed steps (and, from one instrumented fixed-step run, the
   share of the wall time spent inside FMU calls, the rest being the master);
 - the monolithic reference solver;
-- libcosimpy (the Open Simulation Platform's master) running our SSP export
-  of the scenario (the same FMUs, connections, parameters and driver unit);
+- libcosimpy (the Open Simulation Platform's master) and Ecos (ecospy) running
+  our SSP export of the scenario (the same FMUs, connections, parameters and
+  driver unit) at the same fixed step;
 - our master on do-nothing pythonfmu FMUs with the same variables, and a
   floor: the same FMI calls, taken from our master's compiled plan, made on
   them in a bare loop (the difference is the master's own cost);
 
-and the ratios between them, all measured in the same run.
+and the ratios between them, all measured in the same run. Compare masters
+with the process pinned to one core (``taskset -c 0``).
 
-    python benchmarks/bench_cosim.py [--wheels 6 8] [--repeats 3] [--step 0.005]
+    taskset -c 0 python benchmarks/bench_cosim.py [--wheels 6 8] [--repeats 3] [--step 0.005]
 """
 
 from __future__ import annotations
@@ -29,7 +33,10 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator import fmi
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # tests.third_party.masters
+from orchestrator import fmi  # noqa: E402
 from orchestrator.apps.export import export_ssp
 from orchestrator.apps.scenario import load_scenario
 from orchestrator.rover.reference import simulate_reference
@@ -81,10 +88,12 @@ class CallTimer:
             setattr(cls, name, original)
 
 
-def ours(scenario, fmu_dir: Path, step: float):
+def ours(scenario, fmu_dir: Path, step: float, adaptive: bool = False):
     system = scenario.system(fmu_dir)
     inputs = scenario.inputs(system.rover)
-    return lambda: run_cosimulation(system, inputs, stop_time=scenario.duration, step_size=step, output_interval=scenario.output_interval)
+    control = scenario.step_control if adaptive else None
+    return lambda: run_cosimulation(system, inputs, stop_time=scenario.duration, step_size=step, output_interval=scenario.output_interval,
+                                    step_control=control)
 
 
 def libcosim_runner(scenario, fmu_dir: Path, step: float, work: Path):
@@ -200,6 +209,21 @@ class Row:
     libcosim: float | None
     ours_null: float
     floor: float
+    adaptive: float
+    adaptive_steps: int
+    ecos: float | None
+    errors: dict[str, float | None]  # largest error against the reference [% of range], per master
+
+
+def largest_error(reference, time, values: dict) -> float:
+    """Largest deviation from the reference over X, Y, yaw and v_x, in % of each one's range."""
+    worst = 0.0
+    for name in ("X", "Y", "yaw", "vx"):
+        ref = reference[f"chassis.{name}"]
+        span = float(np.ptp(ref))
+        if span > 1e-6:
+            worst = max(worst, float(np.abs(np.interp(reference.time, time, values[name]) - ref).max()) / span * 100.0)
+    return worst
 
 
 def reference_runner(scenario):
@@ -211,49 +235,79 @@ def reference_runner(scenario):
 
 
 def measure(n: int, args, fmu_dir: Path, work: Path, null_dir: Path) -> Row:
+    from tests.third_party import masters
+
     scenario = load_scenario(SCENARIO, n_wheels=n)
     step = args.step or scenario.step_size
     steps = int(round(scenario.duration / step))
     run = ours(scenario, fmu_dir, step)
     wall = median_time(run, args.repeats)
+    adaptive_run = ours(scenario, fmu_dir, scenario.step_size, adaptive=True)
+    adaptive = median_time(adaptive_run, args.repeats)
     with CallTimer() as timer:
         t0 = time.perf_counter()
-        run()
+        fixed_result = run()
         instrumented = time.perf_counter() - t0
+    adaptive_result = adaptive_run()
+    reference_result = reference_runner(scenario)()
     reference = median_time(reference_runner(scenario), max(1, args.repeats // 2))
-    lib = None
+    signals = ("X", "Y", "yaw", "vx")
+    errors: dict[str, float | None] = {
+        "ours": largest_error(reference_result, fixed_result.time, {k: fixed_result[f"chassis.{k}"] for k in signals}),
+        "adaptive": largest_error(reference_result, adaptive_result.time, {k: adaptive_result[f"chassis.{k}"] for k in signals}),
+        "libcosim": None, "ecos": None,
+    }
+    lib = ecos = None
+    ssp = export_ssp(scenario, work / f"rover{scenario.n_wheels}.ssp", fmu_dir=fmu_dir)
     if not args.no_libcosim:
         try:
             lib = median_time(libcosim_runner(scenario, fmu_dir, step, work), args.repeats)
-        except ImportError as exc:
+            theirs = masters.libcosim(ssp, step, scenario.duration)
+            errors["libcosim"] = largest_error(reference_result, theirs["time"], theirs)
+        except (ImportError, masters.NotInstalled) as exc:
             print(f"libcosimpy not available ({exc}); pip install libcosimpy", file=sys.stderr)
+    if not args.no_ecos:
+        try:
+            ecos = median_time(lambda: masters.ecos(ssp, step, scenario.duration), args.repeats)
+            theirs = masters.ecos(ssp, step, scenario.duration)
+            errors["ecos"] = largest_error(reference_result, theirs["time"], theirs)
+        except masters.NotInstalled as exc:
+            print(f"ecospy not available ({exc}); pip install ecospy (and Debian's libtbb12)", file=sys.stderr)
     ours_null, floor = (median_time(fn, args.repeats) for fn in null_runners(scenario, step, null_dir))
-    return Row(n, step, steps, scenario.duration, wall, timer.total / instrumented, timer.calls, reference, lib, ours_null, floor)
+    return Row(n, step, steps, scenario.duration, wall, timer.total / instrumented, timer.calls, reference, lib, ours_null, floor,
+               adaptive, adaptive_result.metadata["steps"], ecos, errors)
 
 
 def report(rows: list[Row], repeats: int) -> None:
     print(f"front steering, {rows[0].duration:g} s simulated, medians of {repeats} runs\n")
-    print("| N | step [ms] | who | wall [s] | real-time factor | us per step |")
-    print("|---|---|---|---|---|---|")
+    print("| N | who | steps | wall [s] | real-time factor | us per step | largest error [% of range] |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
-        for who, seconds in (
-            ("rover-cosim (our master, built FMUs)", r.ours),
-            ("monolithic reference (Radau)", r.reference),
-            ("libcosimpy, our SSP export, same step", r.libcosim),
-            ("our master on do-nothing FMUs with the same variables", r.ours_null),
-            ("floor: the same FMI calls on them, no master", r.floor),
+        fixed = f"{r.step * 1e3:g} ms"
+        for who, seconds, steps, error in (
+            ("rover-cosim, default adaptive steps", r.adaptive, r.adaptive_steps, r.errors["adaptive"]),
+            (f"rover-cosim, fixed {fixed}", r.ours, r.steps, r.errors["ours"]),
+            ("monolithic reference (Radau)", r.reference, None, 0.0),
+            (f"libcosimpy, our SSP export, fixed {fixed}", r.libcosim, r.steps, r.errors["libcosim"]),
+            (f"Ecos (ecospy), our SSP export, fixed {fixed}", r.ecos, r.steps, r.errors["ecos"]),
+            ("our master on do-nothing FMUs with the same variables", r.ours_null, r.steps, None),
+            ("floor: the same FMI calls on them, no master", r.floor, r.steps, None),
         ):
             if seconds is not None:
-                print(f"| {r.n_wheels} | {r.step * 1e3:g} | {who} | {seconds:.3f} | {r.duration / seconds:.1f} | {seconds / r.steps * 1e6:.0f} |")
+                per_step = "" if steps is None else f"{seconds / steps * 1e6:.0f}"
+                cell = "" if error is None else f"{error:.3f}"
+                print(f"| {r.n_wheels} | {who} | {steps or ''} | {seconds:.3f} | {r.duration / seconds:.1f} | {per_step} | {cell} |")
     print()
     for r in rows:
         print(f"N = {r.n_wheels}: {r.calls / r.steps:.0f} FMI calls per step; time inside FMU calls {r.inside_share:.0%}, "
-              f"in the master {1 - r.inside_share:.0%} (one instrumented run); the master's own cost "
+              f"in the master {1 - r.inside_share:.0%} (one instrumented fixed-step run); the master's own cost "
               f"{(r.ours_null - r.floor) / r.steps * 1e6:.0f} us per step (ours minus floor on do-nothing units)")
-        ratios = [f"ours vs reference: {r.reference / r.ours:.2f}x faster"]
+        ratios = [f"adaptive vs fixed: {r.ours / r.adaptive:.2f}x faster", f"adaptive vs reference: {r.reference / r.adaptive:.2f}x"]
         if r.libcosim:
-            ratios.append(f"ours vs libcosimpy: {r.libcosim / r.ours:.2f}x faster")
-        ratios.append(f"ours / floor: {r.ours / r.floor:.2f}")
+            ratios.append(f"adaptive vs libcosimpy: {r.libcosim / r.adaptive:.2f}x; fixed vs libcosimpy: {r.libcosim / r.ours:.2f}x")
+        if r.ecos:
+            ratios.append(f"adaptive vs Ecos: {r.ecos / r.adaptive:.2f}x; fixed vs Ecos: {r.ecos / r.ours:.2f}x")
+        ratios.append(f"fixed / floor: {r.ours / r.floor:.2f}")
         print("        " + "; ".join(ratios))
 
 
@@ -263,6 +317,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--step", type=float, default=None, help="communication step [s] (default: the scenario's)")
     parser.add_argument("--no-libcosim", action="store_true")
+    parser.add_argument("--no-ecos", action="store_true")
     args = parser.parse_args()
     fmu_dir = default_fmu_dir()
     if not fmus_up_to_date(fmu_dir):

@@ -17,11 +17,15 @@ The closed loops act on the inputs set at t:
 The integrals advance in ``do_step`` by the midpoint rule, the rate
 extrapolated to the middle of the step from its values at t and at the
 communication point before; the place on the path is searched from where it
-was found at the communication point before.
+was found at the communication point before. ``next_event_time`` is the
+schedules' next breakpoint after the current communication point, for a
+master with variable steps to end a step there.
 """
 
 from __future__ import annotations
 
+import bisect
+import math
 from typing import Any
 
 from fmu_common.ports import Port
@@ -29,7 +33,7 @@ from fmu_common.slave import PortSlave
 
 from .holds import PIGains, advance_integral, drive_torque, hold_torque, speed_along, yaw_rate_command
 from .path import Pursuit, pursue
-from .ports import MAX_WHEELS, PATH_PARAMETERS, PORTS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
+from .ports import MAX_WHEELS, NEXT_EVENT, NO_EVENT, PATH_PARAMETERS, PORTS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from .schedule import DriverProgram, decode_schedules
 from .steering import wheel_angles
 
@@ -42,6 +46,7 @@ class _Hold:
     def __init__(self) -> None:
         self.integral: float | None = None  # None until the first step
         self.previous: float | None = None  # the rate at the communication point before
+        self.previous_step = 0.0  # the step that ended there [s]
         self._cache: tuple[tuple[float, ...], float] | None = None
 
     def value(self, integral0: float) -> float:
@@ -54,15 +59,20 @@ class _Hold:
         return self._cache[1]
 
     def advance(self, gains: PIGains, integral0: float, target: float, rate: float, h: float) -> None:
-        mid = rate if self.previous is None else 1.5 * rate - 0.5 * self.previous
+        if self.previous is None:
+            mid = rate
+        elif h == self.previous_step:
+            mid = 1.5 * rate - 0.5 * self.previous
+        else:  # the slope of the step before, over half this one
+            mid = rate + 0.5 * h / self.previous_step * (rate - self.previous)
         self.integral = advance_integral(gains, self.value(integral0), target, mid, h)
-        self.previous = rate
+        self.previous, self.previous_step = rate, h
 
-    def state(self) -> tuple[float | None, float | None]:
-        return self.integral, self.previous
+    def state(self) -> tuple[float | None, float | None, float]:
+        return self.integral, self.previous, self.previous_step
 
-    def restore(self, state: tuple[float | None, float | None]) -> None:
-        self.integral, self.previous = state
+    def restore(self, state: tuple[float | None, float | None, float]) -> None:
+        self.integral, self.previous, self.previous_step = state
 
 
 class DriverSchedule(PortSlave):
@@ -77,6 +87,7 @@ class DriverSchedule(PortSlave):
         self._values: dict[str, Any] = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._program: DriverProgram | None = None
         self._time = 0.0
+        self._stop_time = NO_EVENT
         self._speed_hold = _Hold()
         self._yaw_hold = _Hold()
         self._progress = 0.0  # [m] along the path, at the communication point before
@@ -90,6 +101,8 @@ class DriverSchedule(PortSlave):
         name = port.name
         if port.causality != "output":
             return lambda: self._values[name]
+        if name == NEXT_EVENT:
+            return self._next_event_time
         if not name.startswith("wheel"):
             field = {"cross_track_error": "cross_track", "heading_error": "heading_error", "path_progress": "progress"}.get(name)
             if field is None:
@@ -159,6 +172,11 @@ class DriverSchedule(PortSlave):
             self._target_cache = (key, target)
         return self._target_cache[1]
 
+    def _next_event_time(self) -> float:
+        times = self.program.breakpoints
+        i = bisect.bisect_right(times, self._time + 1e-9 * max(1.0, abs(self._time)))
+        return times[i] if i < len(times) else self._stop_time
+
     def _held_speed(self) -> float:
         """The speed the speed hold holds [m/s]."""
         v = self._values
@@ -194,6 +212,7 @@ class DriverSchedule(PortSlave):
 
     def setup_experiment(self, start_time: float, stop_time: float | None = None, tolerance: float | None = None) -> None:
         self._time = start_time
+        self._stop_time = NO_EVENT if stop_time is None or not math.isfinite(stop_time) else stop_time
 
     def step(self, current_time: float, step_size: float) -> bool:
         program = self.program

@@ -30,6 +30,8 @@ PATH_OUTPUTS = {
     "yaw_rate_target": ("rad/s", "Target of the yaw-rate hold: the schedule's, or a skid-steered path's (0 without a yaw-rate hold)"),
 }
 _CLOSED_LOOP = ("vx", "vy", "yaw_rate", *POSE_INPUTS)
+NEXT_EVENT = "next_event_time"
+NO_EVENT = 1e300  # [s] next_event_time without a breakpoint ahead and without a stop time
 
 PORTS: list[Port] = [
     *(
@@ -51,6 +53,9 @@ PORTS: list[Port] = [
         for i in range(1, MAX_WHEELS + 1)
     ),
     *(Port(name, "output", unit, desc, depends_on=_CLOSED_LOOP) for name, (unit, desc) in PATH_OUTPUTS.items()),
+    Port(NEXT_EVENT, "output", "s",
+         "Time of the schedules' next breakpoint after the current communication point (the stop time, or 1e300, when none"
+         " is ahead): a master with variable steps ends a step there", variability="discrete"),
     Port("vx", "input", "m/s", "Chassis longitudinal speed, for the speed hold", 0.0),
     Port("vy", "input", "m/s", "Chassis lateral speed, for the speed hold of a crab-steered rover", 0.0),
     Port("yaw_rate", "input", "rad/s", "Chassis yaw rate, for the yaw-rate hold", 0.0),

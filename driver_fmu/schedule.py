@@ -11,6 +11,7 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 from .path import Path
 
@@ -113,6 +114,12 @@ class DriverProgram:
     @property
     def yaw_hold(self) -> bool:
         return self.yaw_rate is not None or (self.path is not None and self.path.steering == "skid")
+
+    @cached_property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Every instant where one of the schedules may jump or bend, in order."""
+        schedules = [*self.torque, *self.steer, *self.hold, *self.side, *(s for s in (self.speed, self.yaw_rate) if s is not None)]
+        return tuple(sorted({t for s in schedules for t in s.breakpoints}))
 
 
 def encode_schedules(torque: Sequence[Schedule], steer: Sequence[Schedule], *, speed: Schedule | None = None,

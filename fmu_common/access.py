@@ -31,6 +31,9 @@ class PortAccess:
         self._names = [v.name for v in self.vars.values()]
         self._types = types
         self._by_type = {kind: frozenset(vr for vr, t in enumerate(types) if t == kind) for kind in TYPES}
+        held = {p.name for p in self.ports if p.causality != "output"}  # what an FMU state holds besides the internals
+        self._state_getters = [(v.name, v.getter) for v in self.vars.values() if v.name in held]
+        self._state_setters = {v.name: v.setter for v in self.vars.values() if v.name in held}
 
     @staticmethod
     def _read_only(name: str) -> Callable[[float], None]:
@@ -126,17 +129,10 @@ class PortAccess:
     # pythonfmu captures registered variables only; the integrator's states,
     # the time and the caches must be part of the FMU state for an exact restore.
     def _get_fmu_state(self) -> dict[str, Any]:
-        state = {p.name: self.vars_by_name[p.name].getter() for p in self.ports if p.causality != "output"}
-        return {"variables": state, "internal": self.internal_state()}
+        return {"variables": {name: get() for name, get in self._state_getters}, "internal": self.internal_state()}
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        setters = self._state_setters
         for name, value in state["variables"].items():
-            self.vars_by_name[name].setter(value)
+            setters[name](value)
         self.restore_internal_state(state["internal"])
-
-    @property
-    def vars_by_name(self) -> dict[str, Any]:
-        cache = self.__dict__.get("_vars_by_name")
-        if cache is None:
-            cache = self.__dict__["_vars_by_name"] = {v.name: v for v in self.vars.values()}
-        return cache

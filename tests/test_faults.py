@@ -22,7 +22,8 @@ from orchestrator.rover.run import run_cosimulation
 from .runs import SCENARIO_DIR, short_turn
 from .third_party.c_wheel import PORT_MAP, build_c_wheel
 
-SHORT = short_turn(3.0)
+# fixed steps: a unit failing from t = 1 s fails on the step that starts there
+SHORT = short_turn(3.0).replace("[run]\n", '[run]\nstep_control = "fixed"\n')
 
 
 def _port_map_toml() -> str:
@@ -125,7 +126,8 @@ def test_an_interrupt_keeps_the_results(fmu_dir):
 def test_ctrl_c_on_the_command_line(tmp_path, fmu_dir):
     out = tmp_path / "out"
     env = {"ROVER_COSIM_FMUS": str(fmu_dir), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "run", str(SCENARIO_DIR / "front_steer.toml"), "--out", str(out), "--quiet"],
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "run", str(SCENARIO_DIR / "front_steer.toml"), "--out", str(out), "--quiet",
+                             "--step-control", "fixed"],  # long enough to be interrupted
                             cwd=Path(__file__).resolve().parent.parent, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not ((out / "results.csv").is_file() and (out / "results.csv").stat().st_size > 50_000):

@@ -25,7 +25,8 @@ def test_our_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch
     scenario_file = tmp_path / "short_turn.toml"
     scenario_file.write_text(short_turn(2.0))
     ssp = export_ssp(load_scenario(scenario_file), tmp_path / "rover.ssp", fmu_dir=fmu_dir)
-    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet"]) == 0
+    # an SSP carries fixed steps (OSP's FixedStepAlgorithm): the scenario's first step
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet", "--step-control", "fixed"]) == 0
     assert main(["run", str(ssp), "--out", str(tmp_path / "ssp"), "--quiet"]) == 0
     a = (tmp_path / "scenario" / "results.csv").read_text()
     b = (tmp_path / "ssp" / "results.csv").read_text()
@@ -42,7 +43,7 @@ def test_a_terrain_and_speed_hold_export_runs_back_to_the_same_results(fmu_dir, 
     ssp = export_ssp(scenario, tmp_path / "step.ssp", fmu_dir=fmu_dir)
     with zipfile.ZipFile(ssp) as z:
         assert "resources/Terrain.fmu" in z.namelist() and b'name="hold"' in z.read("SystemStructure.ssd")
-    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet"]) == 0
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet", "--step-control", "fixed"]) == 0
     assert main(["run", str(ssp), "--out", str(tmp_path / "ssp"), "--quiet"]) == 0
     assert (tmp_path / "scenario" / "results.csv").read_text() == (tmp_path / "ssp" / "results.csv").read_text()
 
@@ -55,7 +56,8 @@ def test_a_skid_steered_path_export_runs_back_to_the_same_results(fmu_dir, tmp_p
     scenario_file = tmp_path / "skid_path.toml"
     scenario_file.write_text(text.replace("duration = 40.0", "duration = 3.0").replace("paths/", f"{base}/paths/"))
     ssp = export_ssp(load_scenario(scenario_file), tmp_path / "skid.ssp", fmu_dir=fmu_dir)
-    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet"]) == 0
+    # an SSP carries fixed steps (OSP's FixedStepAlgorithm): the scenario's first step
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "scenario"), "--quiet", "--step-control", "fixed"]) == 0
     assert main(["run", str(ssp), "--out", str(tmp_path / "ssp"), "--quiet"]) == 0
     a = (tmp_path / "scenario" / "results.csv").read_text()
     assert "driver.cross_track_error" in a.splitlines()[0]

@@ -124,3 +124,25 @@ def test_substeps_converge_to_the_same_steady_state():
         a = advance(p, a, u, 0.02).state
         b = advance(P6, b, u, 0.02).state
     assert a.omega == pytest.approx(b.omega, rel=1e-9)
+
+
+def test_the_spin_follows_a_hub_velocity_ramp_within_a_step():
+    """A decelerating hub: a 50 ms step holding the mean velocity lets the stiff spin settle
+    on the mean, the ramp makes it end where fine steps on the true velocity end."""
+    v0, decel, h = 2.5, 0.5, 0.05
+    torque = unit.static_operating_point(P6).minimum_torque
+    x0 = WheelState(0.0, 0.0, v0 / P6.wheel_radius)
+    for _ in range(200):  # settle into steady rolling at v0 first
+        x0 = advance(P6, x0, WheelInputs(hub_vx=v0, torque=torque), 0.005).state
+    fine = x0
+    n = 500
+    for k in range(n):  # fine steps, each holding the true velocity at its middle
+        fine = advance(P6, fine, WheelInputs(hub_vx=v0 - decel * (k + 0.5) * h / n, torque=torque), h / n).state
+    mean = WheelInputs(hub_vx=v0 - decel * h / 2, torque=torque)
+    held = advance(P6, x0, mean, h).state
+    ramped = advance(P6, x0, mean, h, hub_acceleration=(-decel, 0.0)).state
+    rim = P6.wheel_radius
+    error_held = abs(held.omega - fine.omega) * rim
+    error_ramped = abs(ramped.omega - fine.omega) * rim
+    assert error_held > 5e-4  # [m/s] of rim speed: the spin ended near the mean velocity
+    assert error_ramped < error_held / 20  # 38x closer, measured

@@ -4,6 +4,11 @@ A thin layer over :mod:`wheel_fmu.unit`: parameters and inputs in, the unit's
 implicit step in ``do_step``, outputs computed from the state and the inputs
 set last (the forces have direct feedthrough from the hub velocity, the
 suspension force from the hub position).
+
+The hub velocity ramps over each step through the value set for it, with the
+slope of the values set for this step and the one before
+(:func:`~wheel_fmu.unit.hub_acceleration`; docs/engine.md has the errors with
+and without).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from .unit import (
     WheelState,
     WheelUnitParams,
     advance,
+    hub_acceleration,
     initial_state,
     normal_gravity,
     outputs,
@@ -30,6 +36,8 @@ from .unit import (
 
 _GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
 _DAMPING = INPUT_NAMES.index("damping")
+_HUB_VX = INPUT_NAMES.index("hub_vx")
+_HUB_VY = INPUT_NAMES.index("hub_vy")
 
 
 class WheelSuspension(PortSlave):
@@ -48,6 +56,7 @@ class WheelSuspension(PortSlave):
         self._substep = 0.0
         self._patch = None  # the contact at the end of the last step, a cache
         self._out = None
+        self._history = None  # ((hub_vx, hub_vy) held over the step before [m/s], its length [s])
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -116,17 +125,27 @@ class WheelSuspension(PortSlave):
         self._out = None
 
     def step(self, current_time: float, step_size: float) -> bool:
+        inputs = WheelInputs(*self._inputs)
+        held = (inputs.hub_vx, inputs.hub_vy)
+        acceleration = hub_acceleration(self.params, held, self._history, step_size)
         self._state, self._substep, self._patch = advance(
-            self.params, self._current_state(), WheelInputs(*self._inputs), step_size, self._substep, self._patch
+            self.params, self._current_state(), inputs, step_size, self._substep, self._patch, acceleration
         )
+        self._history = (held, step_size)
+        # the outputs after the step are those at its end, where the ramp has taken the hub velocity
+        self._inputs[_HUB_VX] = held[0] + 0.5 * step_size * acceleration[0]
+        self._inputs[_HUB_VY] = held[1] + 0.5 * step_size * acceleration[1]
         self._out = None
         return True
 
     def internal_state(self) -> dict[str, Any]:
-        return {"state": None if self._state is None else list(self._state), "substep": self._substep}
+        return {"state": None if self._state is None else list(self._state), "substep": self._substep,
+                "history": self._history, "inputs": list(self._inputs)}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else WheelState(*values["state"])
         self._substep = values["substep"]
+        self._history = None if values["history"] is None else (tuple(values["history"][0]), values["history"][1])
+        self._inputs = list(values["inputs"])
         self._patch = None
         self._out = None

@@ -501,6 +501,30 @@ def _spin_step(
     return w, slope
 
 
+RAMP_SPEEDS = 20.0  # no ramp below this many v_eps of hub speed (see hub_acceleration)
+
+
+def hub_acceleration(p: WheelUnitParams, held: tuple[float, float], before: tuple[tuple[float, float], float] | None,
+                     h: float) -> tuple[float, float]:
+    """(d hub_vx/dt, d hub_vy/dt) [m/s^2] over a step ``h`` [s] for :func:`advance`'s ramp.
+
+    ``held`` is the hub velocity (v_x, v_y) [m/s] set for this step, ``before`` the one set
+    for the step before and that step's length (None: no step before). The held values are
+    a master's means over consecutive steps, so their difference over the distance of the
+    mid-steps is the acceleration. A held velocity would let the stiff spin settle on the
+    mean, not on the velocity at the end of the step, and bias the traction by the slope
+    times half a step. Below ``RAMP_SPEEDS`` v_eps the rover creeps, the regularised slip
+    is stiff and the difference of two held values is noise: no ramp there.
+    """
+    if before is None:
+        return 0.0, 0.0
+    (vx0, vy0), h0 = before
+    if min(abs(held[0]), abs(vx0)) <= RAMP_SPEEDS * p.v_eps:
+        return 0.0, 0.0
+    span = 0.5 * (h0 + h)
+    return (held[0] - vx0) / span, (held[1] - vy0) / span
+
+
 # Alexander's two-stage SDIRK: L-stable, second order, stiffly accurate.
 _GAMMA = 1.0 - math.sqrt(0.5)
 
@@ -512,7 +536,8 @@ class StepResult(NamedTuple):
 
 
 def advance(
-    p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float = 0.0, patch: Contact | None = None
+    p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, substep: float = 0.0, patch: Contact | None = None,
+    hub_acceleration: tuple[float, float] = (0.0, 0.0),
 ) -> StepResult:
     """The state after a communication step ``h`` [s] with the inputs held.
 
@@ -523,13 +548,25 @@ def advance(
     step and a transient as many as it needs. ``substep`` is the step to try
     first (the ``substep`` of the previous call's result; 0: try ``h``), and
     ``patch`` the contact of the previous call's result, reused while the load
-    stays the same.
+    stays the same. ``hub_acceleration`` (d hub_vx/dt, d hub_vy/dt [m/s^2]) ramps
+    the hub velocity through its value in ``u`` at mid-step, for the spin to
+    follow it (the transient slip model holds it).
     """
     if h <= 0.0:
         return StepResult(x, substep, patch)
     if p.transient_slip:
         return _advance_transient(p, x, u, h, substep, patch)
+    ax, ay = hub_acceleration
+    ramp = ax != 0.0 or ay != 0.0
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    elapsed = [0.0]
+
+    def velocity(at: float) -> tuple[float, float]:
+        if not ramp:
+            return v_xw, v_yw
+        lag = at - 0.5 * h
+        return to_wheel_frame(u.hub_vx + ax * lag, u.hub_vy + ay * lag, u.steer)
+
     r = p.wheel_radius
     rtol = p.spin_tolerance
     atol = rtol * p.v_eps / r
@@ -550,16 +587,20 @@ def advance(
         if patch.wheel_load != load_1:
             patch = wheel_contact(p, load_1)
         cache[0] = patch
-        stage1, _ = _spin_step(p, omega, patch_g, v_xw, v_yw, u.torque, gdt)
+        stage1, _ = _spin_step(p, omega, patch_g, *velocity(elapsed[0] + gdt), u.torque, gdt)
         k1 = (stage1 - omega) / gdt
         base = omega + (1.0 - _GAMMA) * dt * k1
-        omega_1, stiffness = _spin_step(p, base, patch, v_xw, v_yw, u.torque, gdt, guess=base + gdt * k1)
+        omega_1, stiffness = _spin_step(p, base, patch, *velocity(elapsed[0] + dt), u.torque, gdt, guess=base + gdt * k1)
         # the embedded first-order solution omega + dt k1 is explicit-like: on a
         # stiff spin it overestimates the error by about (1 - gamma dt f'),
         # which the filter of Hairer & Wanner (IV.8) divides out
         error = abs(omega_1 - omega - dt * k1) / stiffness
         ratio = error / (atol + rtol * max(abs(omega), abs(omega_1)))
-        return ratio, lambda: state.__setitem__(slice(None), (z_1, vz_1, omega_1))
+        def commit() -> None:
+            state[:] = (z_1, vz_1, omega_1)
+            elapsed[0] += dt
+
+        return ratio, commit
 
     hint = _substeps(h, substep, p.max_substep, attempt)
     return StepResult(WheelState(*state), hint, cache[0])

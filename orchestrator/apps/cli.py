@@ -73,7 +73,7 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.resume is not None:
         given = [f for f, v in (("a scenario", args.scenario), ("--wheels", args.wheels), ("--step", args.step), ("--slip-model", args.slip_model),
-                                ("--soil-model", args.soil_model),
+                                ("--soil-model", args.soil_model), ("--step-control", args.step_control), ("--tolerance", args.tolerance),
                                 ("--reference", args.reference), ("--out", args.out), ("--checkpoint-every", args.checkpoint_every),
                                 ("--stop", args.stop)) if v not in (None, False)]
         if given:
@@ -85,9 +85,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         raise ValueError("give a scenario file or an SSP archive to run, or --resume RUN_DIR")
     if _is_ssp(args.scenario):
-        if args.wheels is not None or args.reference or args.animate or args.slip_model or args.soil_model:
-            raise ValueError(f"{args.scenario}: --wheels, --reference, --animate, --slip-model and --soil-model apply to scenario files, "
-                             "not to an SSP archive")
+        if args.wheels is not None or args.reference or args.animate or args.slip_model or args.soil_model or args.step_control or args.tolerance:
+            raise ValueError(f"{args.scenario}: --wheels, --reference, --animate, --slip-model, --soil-model, --step-control and --tolerance "
+                             "apply to scenario files, not to an SSP archive")
         out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
         outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet)
         _report_run(args, out)
@@ -95,7 +95,8 @@ def _run(args: argparse.Namespace) -> int:
         return _exit_code(outcome)
     if args.stop is not None:
         raise ValueError(f"{args.scenario}: --stop applies to SSP archives; a scenario's duration is its [run] duration")
-    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model)
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model,
+                             step_control=args.step_control, tolerance=args.tolerance)
     if args.checkpoint_every is not None:
         scenario = with_checkpoints(scenario, args.checkpoint_every)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
@@ -143,7 +144,8 @@ def _export_ssp(args: argparse.Namespace) -> int:
     from .export import export_ssp
     from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model)
+    scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model,
+                             step_control=args.step_control, tolerance=args.tolerance)
     try:
         path = export_ssp(scenario, Path(args.out))
     except (ConfigurationError, FmuError) as exc:
@@ -244,6 +246,9 @@ def _overrides(parser: argparse.ArgumentParser) -> None:
                         help="every wheel's slip model, over the file's: steady (SPEC §3, default) or transient (SPEC §11)")
     parser.add_argument("--soil-model", choices=("thesis", "wong_reece"),
                         help="every wheel's soil model, over the file's: thesis (SPEC §3, default) or wong_reece (SPEC §10)")
+    parser.add_argument("--step-control", choices=("adaptive", "fixed"),
+                        help="error-controlled steps from --step on (default) or fixed steps of --step, over the file's [run] step_control")
+    parser.add_argument("--tolerance", type=float, help="tolerance of the adaptive steps, over the file's [run] tolerance (default 0.01)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -30,6 +30,7 @@ from ..tools.build import build_fmus, built_fmi_version, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
 
 CHECKPOINT_FILE = "checkpoint.pkl"
+STEP_KEYS = ("steps", "rejected_steps", "min_step_used", "max_step_used")  # what the run's steps were, for summary.json
 
 
 @dataclass
@@ -163,6 +164,7 @@ def run_scenario(
                     max_steps=None if force else MAX_STEPS, check_disk=not force,
                     checkpoint_interval=scenario.checkpoint_interval, checkpoint_path=checkpoint,
                     checkpoint_data={"scenario": scenario, "fmu_dir": str(fmu_dir), "force": force}, resume=resume,
+                    step_control=scenario.step_control,
                 )
             except RunawayError as exc:
                 raise ScenarioError(scenario.file, "run.duration, run.step, run.output_interval",
@@ -170,7 +172,7 @@ def run_scenario(
             finally:
                 seat_figures, summary["ride_note"] = ride.figures()
                 summary["key_figures"] = {**accumulated.figures(), **seat_figures}
-            summary.update(steps=done.metadata.get("steps"), fmus=done.metadata.get("fmus"),
+            summary.update({key: done.metadata.get(key) for key in STEP_KEYS}, fmus=done.metadata.get("fmus"),
                            skipped_parameters=done.metadata.get("skipped_parameters"))
             result = RunResult.from_file(csv, max_points=FIGURE_POINTS)
     except CoSimulationError as exc:
@@ -259,7 +261,7 @@ def run_ssp(
             result = simulate(archive.system, stop_time=stop, step_size=step, start_time=archive.start_time, output_interval=interval,
                               output_path=out / "results.csv", progress=progress)
             status, reason = "ok", None
-            summary.update(steps=result.metadata["steps"], fmus=result.metadata["fmus"])
+            summary.update({key: result.metadata.get(key) for key in STEP_KEYS}, fmus=result.metadata["fmus"])
         except CoSimulationError as exc:
             result, status, reason = exc.result, "failed", str(exc)
         except BaseException as exc:  # refused before the first step: leave no empty output folder behind
@@ -294,7 +296,7 @@ def _run_static(scenario: Scenario, out: Path, log) -> RunOutcome:
     return RunOutcome(out, "ok", None, summary, None)
 
 
-def print_summary(outcome: RunOutcome, stream=sys.stdout) -> None:
+def print_summary(outcome: RunOutcome, stream=None) -> None:
     s = outcome.summary
     if s.get("solver") == "static":
         return
@@ -310,4 +312,4 @@ def print_summary(outcome: RunOutcome, stream=sys.stdout) -> None:
     for key, value in s.get("key_figures", {}).items():
         lines.append(f"  {key:<22} {value:.6g}")
     lines.append(f"  results in {outcome.out_dir}/")
-    print("\n".join(lines), file=stream)
+    print("\n".join(lines), file=stream or sys.stdout)  # the stream of now, not of the import (a test's capture)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +27,9 @@ from wheel_fmu.soil import Soil
 from wheel_fmu.unit import SOIL_MODELS
 from wheel_fmu.wong_reece import WongReece
 
+from ..cosim import AdaptiveSteps
 from ..rover.inputs import DriveInputs, PathFollowing, Schedule, SpeedHold, YawRateHold
-from ..rover.run import COUPLINGS, EXTRAPOLATIONS
+from ..rover.run import COUPLINGS, EXTRAPOLATIONS, STEP_CONTROL
 from ..rover.spec import PortMapping, SystemSpec, UnitSpec
 from ..rover.static import climb_torque, holding_torque
 from ..rover.topology import ParameterChange
@@ -100,6 +101,7 @@ class Scenario:
     seats: tuple[tuple[float, float, float], ...] = DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     ride_start: float = 0.0  # [s] ride comfort evaluated from then on
     checkpoint_interval: float | None = None  # [s] of simulated time between two checkpoints; None: none
+    step_control: AdaptiveSteps | None = STEP_CONTROL  # error-controlled steps from step_size on; None: fixed steps of step_size
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -107,7 +109,9 @@ class Scenario:
             "file": str(self.file), "name": self.name, "description": self.description, "kind": self.kind,
             "n_wheels": self.n_wheels, "duration": self.duration, "step_size": self.step_size,
             "output_interval": self.output_interval, "coupling": self.coupling, "extrapolation": self.extrapolation,
-            "checkpoint_interval": self.checkpoint_interval, "initial_speed": self.initial_speed, "drive": self.drive, "steering": self.steering,
+            "checkpoint_interval": self.checkpoint_interval,
+            "step_control": "fixed" if self.step_control is None else {"adaptive": asdict(self.step_control)},
+            "initial_speed": self.initial_speed, "drive": self.drive, "steering": self.steering,
             "chassis": self.chassis_overrides, "wheels": self.wheel_overrides, "soil": self.soil_overrides,
             "wheel": {str(k): v for k, v in self.per_wheel.items()}, "units": self.units,
             "torque": {"unit": self.torque_unit, "times": list(self.torque.times), "values": list(self.torque.values),
@@ -458,6 +462,37 @@ def _port_map(table: Table) -> dict[str, Any]:
     return out
 
 
+ADAPTIVE_KEYS = ("tolerance", "min_step", "max_step", "reject")
+
+
+def _step_control(run: Table, duration: float, step: float, kind: str | None, tolerance: float | None) -> AdaptiveSteps | None:
+    """``[run] step_control`` and its settings (None: fixed steps); ``kind`` and ``tolerance`` override the file's."""
+    written = run.string("step_control", "adaptive", choices=("adaptive", "fixed"))
+    kind = kind or written
+    if kind == "fixed":
+        if tolerance is not None:
+            raise ScenarioError(run.file, "--tolerance", "applies to adaptive steps only; this run has fixed steps")
+        for key in ADAPTIVE_KEYS:
+            if written == "fixed" and run.has(key):
+                raise run.error(key, "applies to step_control = 'adaptive' only; this run has fixed steps")
+            run.raw(key)  # given for adaptive steps, which the command line turned off
+        return None
+    if tolerance is None:
+        tolerance = run.number("tolerance", STEP_CONTROL.tolerance, positive=True)
+    elif not (math.isfinite(tolerance) and tolerance > 0.0):
+        raise ScenarioError(run.file, "--tolerance", f"expected a positive number, got {tolerance}")
+    else:
+        run.raw("tolerance")  # the file's, overridden
+    min_step = run.number("min_step", STEP_CONTROL.min_step, positive=True)
+    max_step = run.number("max_step", STEP_CONTROL.max_step, positive=True)
+    reject = run.boolean("reject", STEP_CONTROL.reject)
+    if not min_step <= step <= max_step:
+        raise run.error("step", f"expected the first step between min_step ({min_step} s) and max_step ({max_step} s), got {step}")
+    if not _whole_steps(duration, min_step):
+        raise run.error("min_step", f"expected the duration ({duration} s) to be a whole number of min_step, got {min_step}")
+    return replace(STEP_CONTROL, tolerance=tolerance, min_step=min_step, max_step=max_step, reject=reject)
+
+
 def _whole_steps(interval: float, step: float) -> bool:
     steps = interval / step
     return abs(steps - round(steps)) <= 1e-9 * max(1.0, steps) and round(steps) >= 1
@@ -465,8 +500,9 @@ def _whole_steps(interval: float, step: float) -> bool:
 
 def with_checkpoints(scenario: Scenario, interval: float) -> Scenario:
     """``scenario`` writing a checkpoint every ``interval`` [s] of simulated time (``--checkpoint-every``)."""
-    if not (math.isfinite(interval) and interval > 0 and _whole_steps(interval, scenario.step_size)):
-        raise ScenarioError(scenario.file, "--checkpoint-every", f"expected a positive multiple of the step ({scenario.step_size} s), got {interval}")
+    grid, what = (scenario.step_size, "step") if scenario.step_control is None else (scenario.step_control.min_step, "min_step")
+    if not (math.isfinite(interval) and interval > 0 and _whole_steps(interval, grid)):
+        raise ScenarioError(scenario.file, "--checkpoint-every", f"expected a positive multiple of the {what} ({grid} s), got {interval}")
     if scenario.record_format != "csv":
         raise ScenarioError(scenario.file, "--checkpoint-every", "a run with checkpoints records as 'csv' ([record] format): "
                             "a parquet file is unreadable until it is closed")
@@ -474,14 +510,16 @@ def with_checkpoints(scenario: Scenario, interval: float) -> Scenario:
 
 
 def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: float | None = None,
-                  slip_model: str | None = None, soil_model: str | None = None) -> Scenario:
-    """Read and check a scenario file; ``n_wheels`` / ``step_size`` / ``slip_model`` and
-    ``soil_model`` (every wheel's) override the file's.
+                  slip_model: str | None = None, soil_model: str | None = None, step_control: str | None = None,
+                  tolerance: float | None = None) -> Scenario:
+    """Read and check a scenario file; ``n_wheels`` / ``step_size`` / ``slip_model``,
+    ``soil_model`` (every wheel's), ``step_control`` and ``tolerance`` override the file's.
 
     A different wheel count re-derives every N-dependent default (SPEC §2).
     """
     file = Path(path)
-    scenario = scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size)
+    scenario = scenario_from_data(read_toml(file), file, n_wheels=n_wheels, step_size=step_size, step_control=step_control,
+                                  tolerance=tolerance)
     changes: dict[str, Any] = {}
     if slip_model is not None:
         if slip_model not in SLIP_MODELS:
@@ -499,9 +537,10 @@ def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: f
     return scenario
 
 
-def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | None = None, step_size: float | None = None) -> Scenario:
+def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | None = None, step_size: float | None = None,
+                       step_control: str | None = None, tolerance: float | None = None) -> Scenario:
     """Check a scenario given as parsed TOML; ``file`` names it in errors and
-    anchors its relative FMU paths."""
+    anchors its relative FMU paths. ``step_control`` and ``tolerance`` override its ``[run]`` keys."""
     top = Table(data, "", file)
     name = top.string("name", file.stem)
     description = top.string("description", "")
@@ -560,9 +599,12 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     output_interval = run.number("output_interval", None, positive=True)
     coupling = run.string("coupling", "gauss-seidel", choices=COUPLINGS)
     extrapolation = run.string("extrapolation", "linear", choices=EXTRAPOLATIONS)
+    step_control = _step_control(run, duration, step, step_control, tolerance)
+    grid = step if step_control is None else step_control.min_step
     checkpoint_interval = run.number("checkpoint_interval", None, positive=True)
-    if checkpoint_interval is not None and not _whole_steps(checkpoint_interval, step):
-        raise run.error("checkpoint_interval", f"expected a multiple of the step ({step} s), got {checkpoint_interval}")
+    if checkpoint_interval is not None and not _whole_steps(checkpoint_interval, grid):
+        raise run.error("checkpoint_interval", f"expected a multiple of the {'step' if step_control is None else 'min_step'} ({grid} s), "
+                                               f"got {checkpoint_interval}")
     run.done()
 
     inputs = top.table("inputs")
@@ -661,5 +703,5 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
         record_format=record_format, terrain=terrain, terrain_summary=terrain_summary, speed=speed, driver=driver,
         yaw_rate=yaw_rate, path=None if followed is None else followed[0], lookahead=DEFAULT_LOOKAHEAD if followed is None else followed[1],
-        suspension=suspension, seats=seats, ride_start=ride_start, checkpoint_interval=checkpoint_interval,
+        suspension=suspension, seats=seats, ride_start=ride_start, checkpoint_interval=checkpoint_interval, step_control=step_control,
     )

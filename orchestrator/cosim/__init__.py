@@ -14,10 +14,12 @@ from .manipulators import InputOverride, ParameterEvent, ParameterEvents
 from .observers import CsvRecorder, Progress, Recorder, SignalError, SignalGuard, replay
 from .results import RunResult
 from .run import CoSimulationError, RunawayError, simulate
+from .stepping import AdaptiveSteps, StepController
 from .system import Bound, ConfigurationError, Connection, Signal, System, Unit
 
 __all__ = [
-    "Bound", "Checkpoint", "ConfigurationError", "Connection", "CoSimulationError", "CsvRecorder", "Execution", "ExecutionState", "InputOverride",
+    "AdaptiveSteps", "Bound", "Checkpoint", "ConfigurationError", "Connection", "CoSimulationError", "CsvRecorder", "Execution",
+    "ExecutionState", "InputOverride",
     "ParameterEvent", "ParameterEvents", "Progress", "Recorder", "RunResult", "RunawayError", "Signal", "SignalError", "SignalGuard",
-    "System", "Unit", "replay", "simulate",
+    "StepController", "System", "Unit", "replay", "simulate",
 ]

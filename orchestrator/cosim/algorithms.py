@@ -135,6 +135,7 @@ class CouplingAlgorithm:
             raise ConfigurationError(problems)
         self._layout(bound)
         self.has_previous = False
+        self.h_prev = 0.0  # the step before, for extrapolating over a step of another length
         self.recorded_now = False
         self._discrete_prev = b""  # the discrete inputs of the last step, as bytes (the cheapest exact comparison)
 
@@ -236,6 +237,10 @@ class CouplingAlgorithm:
                 discrete.append(k)
         self.extrapolates = bool(np.any(self.gains != 0.0))
         self.discrete_positions = np.array(sorted(discrete), dtype=np.intp)
+        by_position = sorted(self.u_pos, key=self.u_pos.get)
+        self.continuous_positions = np.array([k for k in range(n_u) if k not in set(discrete)], dtype=np.intp)
+        self.continuous_names = [by_position[k] for k in self.continuous_positions]
+        self._defect = np.zeros(len(self.continuous_positions))
 
         # signals: where each recorded value sits, and its conversion
         self.signal_names = [s.name for s in bound.signals]
@@ -344,6 +349,8 @@ class CouplingAlgorithm:
             tmp = self._tmp
             np.subtract(u, self.u_prev, out=tmp)
             tmp *= self.gains
+            if h != self.h_prev:  # the slope of the step before, over this step's length
+                tmp *= h / self.h_prev
             np.add(u, tmp, out=p)
         else:
             np.copyto(p, u)
@@ -371,6 +378,27 @@ class CouplingAlgorithm:
                 inst.get_real(stage.read_ahead.vrs, stage.read_ahead.view)
         np.copyto(self.u_prev, u)
         self.has_previous = True
+        self.h_prev = h
+
+    def discrete_inputs_changed(self) -> bool:
+        """Whether the last exchange changed an input fed by a discrete source (a switch the next step starts on)."""
+        return self.u.take(self.discrete_positions).tobytes() != self._discrete_prev
+
+    def coupling_defect(self) -> np.ndarray:
+        """|held - (u(t) + u(t + h)) / 2| of every continuous input over the step just taken and exchanged.
+
+        What an input held over [t, t + h] against the trapezoid mean of the
+        values exchanged at both ends: the local error of its predictor (for
+        linear extrapolation half the second difference, for the trapezoid half
+        the source's end-of-step defect, for a held continuous input half the
+        change). Inputs fed by discrete sources are exact and left out; the
+        order is :attr:`continuous_names`'. A view, overwritten by the next call.
+        """
+        at = self.continuous_positions
+        mean = self.u.take(at) + self.u_prev.take(at)
+        mean *= 0.5
+        np.subtract(self.p.take(at), mean, out=self._defect)
+        return np.abs(self._defect, out=self._defect)
 
     def signals(self) -> np.ndarray:
         """The recorded signals at the current communication point (read now if the exchange did not)."""
@@ -409,6 +437,7 @@ class CouplingAlgorithm:
         return {
             "y": self.y.copy(), "y_ahead": self.y_ahead.copy(), "u": self.u.copy(), "u_prev": self.u_prev.copy(),
             "ahead_prev": self.ahead_prev.copy(), "has_previous": self.has_previous, "discrete_prev": self._discrete_prev,
+            "h_prev": self.h_prev,
         }
 
     def restore(self, state: dict) -> None:
@@ -416,6 +445,7 @@ class CouplingAlgorithm:
             np.copyto(getattr(self, name), state[name])
         self.has_previous = state["has_previous"]
         self._discrete_prev = state["discrete_prev"]
+        self.h_prev = state["h_prev"]
         self.recorded_now = False
 
 

@@ -30,6 +30,7 @@ class BoundUnit:
     fmu: FmuFile
     parameters: list[tuple[Variable, ParameterValue]]
     isolate: bool = False
+    next_event: Variable | None = None  # the output with the time of its next event
 
     def variable(self, name: str) -> Variable:
         return self.fmu.variables[name]
@@ -169,7 +170,12 @@ def _bind(system: System, files: dict[Path, FmuFile], problems: list[str]) -> Bo
             if not any(p.startswith(f"{unit.name}:") for p in problems):
                 problems.append(f"{unit.name}: {unit.fmu}: cannot be used (see above)")
             continue
-        units[unit.name] = BoundUnit(unit.name, index, fmu, [], unit.isolate)
+        next_event = None
+        if unit.next_event is not None:
+            next_event = fmu.variables.get(unit.next_event)
+            if next_event is None or next_event.causality != "output" or not next_event.is_real:
+                problems.append(f"{unit.name} ({fmu.path.name}): next_event: no real output {unit.next_event!r}")
+        units[unit.name] = BoundUnit(unit.name, index, fmu, [], unit.isolate, next_event)
 
     connected_inputs: dict[tuple[str, str], str] = {}
     for c in system.connections:

@@ -13,7 +13,8 @@ serialized FMU state), so a run can continue in another process.
 Each step is a dozen lines: the algorithm steps every unit from t to t + h,
 the manipulators act at t + h, the algorithm exchanges the values at t + h
 (reading the outputs the observers want), the observers see the result. The
-time is t0 + k h on a grid of equal steps, never a running sum.
+time is t0 + k h on a grid of equal steps (of a quantum, for steps of varying
+length: :mod:`.stepping`), never a running sum.
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ class ExecutionState:
 
     time: float
     grid: tuple[float, float, int]
+    steps: int
     units: dict[str, object]
     algorithm: dict
     manipulators: list = field(default_factory=list)
@@ -133,16 +135,23 @@ class Execution:
         self._communicate(self.start_time)
         self.status = "initialized"
 
-    def step(self, h: float) -> None:
-        """One communication step of length ``h`` [s] from the current time."""
+    def step(self, h: float, *, quantum: float | None = None, observe: bool = True) -> None:
+        """One communication step of length ``h`` [s] from the current time.
+
+        With ``quantum`` [s], ``h`` is a whole number of quanta and the time is
+        t0 + K quantum, K counting every quantum stepped (steps of varying
+        length without a running sum). With ``observe=False`` the observers
+        do not see the result until :meth:`notify` (a step that may be rolled back).
+        """
         origin, grid_step, k = self._grid
-        if h != grid_step:
-            origin, grid_step, k = self.time, h, 0
-        t_next = origin + (k + 1) * grid_step
+        grid, count = (h, 1) if quantum is None else (quantum, round(h / quantum))
+        if grid != grid_step:
+            origin, grid_step, k = self.time, grid, 0
+        t_next = origin + (k + count) * grid_step
         self.algorithm.step(self.time, h)
-        self._grid = (origin, grid_step, k + 1)
+        self._grid = (origin, grid_step, k + count)
         self.steps += 1
-        self._communicate(t_next)
+        self._communicate(t_next, observe)
 
     def step_until(self, t_end: float, h: float) -> None:
         """Steps of ``h`` until ``t_end`` (a whole number of steps from now)."""
@@ -152,7 +161,7 @@ class Execution:
         for _ in range(n):
             self.step(h)
 
-    def _communicate(self, t: float) -> None:
+    def _communicate(self, t: float, observe: bool = True) -> None:
         self.time = t
         for m in self.manipulators:
             m.apply(self, t)
@@ -160,8 +169,13 @@ class Execution:
         for o in self.observers:
             recording = o.wants(t) or recording
         self.algorithm.exchange(recording)
+        if observe:
+            self.notify()
+
+    def notify(self) -> None:
+        """Let the observers see the current communication point (after ``step(..., observe=False)``)."""
         for o in self.observers:
-            o.observe(self, t)
+            o.observe(self, self.time)
 
     def terminate(self) -> None:
         """Terminate and free every instance (also after a failure) and remove the extracted FMUs."""
@@ -221,7 +235,7 @@ class Execution:
             if not unit.fmu.model_description.coSimulation.canGetAndSetFMUstate:
                 raise FmuCallError(unit.name, "GetFMUstate", 3, self.time, "the unit cannot save its state (canGetAndSetFMUstate is false)")
         states = {name: inst.get_state() for name, inst in self.instances.items()}
-        return ExecutionState(self.time, self._grid, states, self.algorithm.state(), [_manipulator_state(m) for m in self.manipulators])
+        return ExecutionState(self.time, self._grid, self.steps, states, self.algorithm.state(), [_manipulator_state(m) for m in self.manipulators])
 
     def restore_state(self, state: ExecutionState) -> None:
         """Go back to ``state`` (taken from this execution)."""
@@ -231,7 +245,7 @@ class Execution:
         for m, s in zip(self.manipulators, state.manipulators):
             if s is not None:
                 m.restore(self, s)
-        self.time, self._grid = state.time, state.grid
+        self.time, self._grid, self.steps = state.time, state.grid, state.steps
 
     def free_state(self, state: ExecutionState) -> None:
         for name, inst in self.instances.items():

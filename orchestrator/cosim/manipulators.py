@@ -48,6 +48,10 @@ class ParameterEvents:
             execution.set_parameter(e.unit, e.variable, e.value)
             self.next += 1
 
+    def next_time(self, t: float) -> float | None:
+        """When the next event acts after ``t`` (None: no more); variable steps end there."""
+        return next((e.time for e in self.events[self.next:] if e.time > t + TIME_TOLERANCE), None)
+
     def state(self) -> int:
         return self.next
 
@@ -82,6 +86,10 @@ class InputOverride:
         if on != self.active:
             execution.override_input(self.unit, self.variable, self.value if on else None)
             self.active = on
+
+    def next_time(self, t: float) -> float | None:
+        """When the override next switches after ``t`` (None: never again)."""
+        return next((x for x in (self.start, self.stop) if x is not None and x > t + TIME_TOLERANCE), None)
 
     def state(self) -> bool:
         return self.active

@@ -145,22 +145,30 @@ class Recorder:
     hands every row to ``consumers`` (``start(names)``, then ``add(t, row)``), which can
     accumulate figures of a run held nowhere in memory.
 
+    With ``variable_steps`` the communication points need not meet the output
+    times: the recorder reads every point and interpolates linearly between the
+    two around each output time (a point on it is taken as it is), and adds the
+    column ``master.step_size``, the length of the step the row falls in [s].
+
     :meth:`finish` records the final time too, so a run's last state is always kept.
     :meth:`checkpoint` gives what it has recorded so far as plain data (the
     file's length, the samples in memory, the consumers' attributes);
     ``resume`` with that data continues from there, in any process.
     """
 
+    STEP_COLUMN = "master.step_size"
+
     def __init__(
         self, names: Sequence[str], *, interval: float | None = None, start_time: float = 0.0,
         path: str | Path | None = None, keep_in_memory: bool = True, select: Sequence[str] | None = None,
-        consumers: Sequence = (), resume: dict | None = None,
+        consumers: Sequence = (), resume: dict | None = None, variable_steps: bool = False,
     ) -> None:
         self.keep = list(range(len(names))) if select is None else [j for j, n in enumerate(names) if any(fnmatch.fnmatchcase(n, p) for p in select)]
-        self.names = [names[j] for j in self.keep]
+        self.names = [names[j] for j in self.keep] + ([self.STEP_COLUMN] if variable_steps else [])
         self._take = None if select is None else np.array(self.keep, dtype=np.intp)
         self.interval = interval
         self.start_time = start_time
+        self.variable_steps = variable_steps
         self.keep_in_memory = keep_in_memory
         self.writer = writer_for(path, self.names, None if resume is None else resume["position"]) if path is not None else None
         self.consumers = list(consumers)
@@ -168,11 +176,13 @@ class Recorder:
         self.rows: list[np.ndarray] = []
         self.last_time: float | None = None
         self._wanted: tuple[float | None, bool] = (None, False)
+        self._point: tuple[float, np.ndarray] | None = None  # variable steps: the communication point before
         if resume is None:
             for c in self.consumers:
                 c.start(self.names)
         else:
             self.times, self.rows, self.last_time = list(resume["times"]), list(resume["rows"]), resume["last_time"]
+            self._point = resume.get("point")
             for c, attributes in zip(self.consumers, resume["consumers"]):
                 vars(c).update(pickle.loads(attributes))
 
@@ -181,23 +191,61 @@ class Recorder:
         return {
             "position": None if self.writer is None else self.writer.position(),
             "times": list(self.times), "rows": [r.copy() for r in self.rows], "last_time": self.last_time,
-            "consumers": [pickle.dumps(vars(c)) for c in self.consumers],
+            "consumers": [pickle.dumps(vars(c)) for c in self.consumers], "point": self._point,
         }
 
     def wants(self, t: float) -> bool:
-        if self.interval is None:
+        if self.interval is None or self.variable_steps:
             return True
-        x = (t - self.start_time) / self.interval
-        self._wanted = t, abs(x - round(x)) < 1e-9
+        self._wanted = t, self._on_grid(t)
         return self._wanted[1]
 
+    def _on_grid(self, t: float) -> bool:
+        x = (t - self.start_time) / self.interval
+        return abs(x - round(x)) < 1e-9
+
     def observe(self, execution, t: float) -> None:
-        if (self._wanted[1] if self._wanted[0] == t else self.wants(t)):
+        if self.variable_steps:
+            self._between_points(execution, t)
+        elif (self._wanted[1] if self._wanted[0] == t else self.wants(t)):
             self.record(execution, t)
 
     def record(self, execution, t: float) -> None:
         row = execution.signals()
         values = row if self._take is None else row[self._take]
+        if self.variable_steps:
+            step = t - self._point[0] if self._point is not None else 0.0
+            values = np.append(values, step)
+        self._emit(t, values)
+
+    def _between_points(self, execution, t: float) -> None:
+        row = execution.signals()
+        values = np.append(row if self._take is None else row[self._take], 0.0)
+        if self._point is None:
+            if self.interval is None or self._on_grid(t):
+                self._emit(t, values)
+        else:
+            t0, before = self._point
+            values[-1] = t - t0
+            if self.interval is None:
+                self._emit(t, values)
+            else:
+                k = math.floor((t0 - self.start_time) / self.interval + 1e-9) + 1
+                while True:
+                    at = self.start_time + k * self.interval
+                    if at > t + 1e-9 * max(1.0, abs(t)):
+                        break
+                    if abs(at - t) <= 1e-9 * max(1.0, abs(t)):
+                        self._emit(t, values)
+                    else:
+                        w = (at - t0) / (t - t0)
+                        sample = before + w * (values - before)
+                        sample[-1] = t - t0
+                        self._emit(at, sample)
+                    k += 1
+        self._point = (t, values)
+
+    def _emit(self, t: float, values: np.ndarray) -> None:
         if not math.isfinite(float(values.sum())):
             bad = next(n for n, v in zip(self.names, values.tolist()) if not math.isfinite(v))
             unit, _, variable = bad.partition(".")
@@ -214,7 +262,10 @@ class Recorder:
     def finish(self, execution) -> None:
         """Record the current time if it was not, and close the CSV."""
         if self.last_time != execution.time and execution.status == "initialized":
-            self.record(execution, execution.time)
+            if self.variable_steps and self._point is not None and self._point[0] == execution.time:
+                self._emit(execution.time, self._point[1])
+            else:
+                self.record(execution, execution.time)
         self.close()
 
     def close(self) -> None:
@@ -274,12 +325,14 @@ class SignalGuard:
 
 
 class Progress:
-    """A progress bar (tqdm, shown after a second) over ``total`` steps."""
+    """A progress bar (tqdm, shown after a second) over the simulated time from ``start`` to ``stop`` [s]."""
 
-    def __init__(self, total: int) -> None:
+    def __init__(self, start: float, stop: float) -> None:
         from tqdm import tqdm
 
-        self.bar = tqdm(total=total, unit="step", delay=1.0, mininterval=0.5, leave=False)
+        self.bar = tqdm(total=round(stop - start, 6), unit="s", delay=1.0, mininterval=0.5, leave=False,
+                        bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}]")
+        self.shown = start
         self.count = 0
 
     def wants(self, t: float) -> bool:
@@ -287,8 +340,9 @@ class Progress:
 
     def observe(self, execution, t: float) -> None:
         self.count += 1
-        if self.count % 200 == 0:
-            self.bar.update(200)
+        if self.count % 200 == 0:  # tqdm's own bookkeeping costs more than a step
+            self.bar.update(t - self.shown)
+            self.shown = t
 
     def close(self) -> None:
         self.bar.close()

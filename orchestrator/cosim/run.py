@@ -11,6 +11,7 @@ new process: the results file then ends as an uninterrupted run's would.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import shutil
@@ -25,6 +26,7 @@ from .checkpoints import CheckpointError, write_checkpoint
 from .execution import Execution, Manipulator
 from .observers import Progress, Recorder, SignalError, SignalGuard
 from .results import RunResult
+from .stepping import AdaptiveSteps, StepController
 from .system import ConfigurationError, System
 
 MAX_STEPS = 10**8  # beyond this a run is refused unless forced: hours of wall time per 1e7 steps
@@ -83,6 +85,7 @@ def simulate(
     checkpoint_path: str | Path | None = None,
     checkpoint_data: object = None,
     resume: dict | None = None,
+    step_control: AdaptiveSteps | None = None,
 ) -> RunResult:
     """Co-simulate ``system`` from ``start_time`` to ``stop_time`` [s] on steps of ``step_size``.
 
@@ -105,20 +108,48 @@ def simulate(
     is checked before the first step. ``resume`` (a checkpoint file's data, see
     :func:`~.checkpoints.read_checkpoint`) continues such a run: the same system,
     FMUs and settings, the results file cut back to the checkpoint and continued.
+
+    With ``step_control`` (:class:`~.stepping.AdaptiveSteps`) the steps are
+    error-controlled: ``step_size`` is the first one (and the one after every
+    breakpoint), the run length and ``checkpoint_interval`` must be multiples of
+    its ``min_step``, ``output_interval`` may be any interval (the samples are
+    interpolated between communication points, with the column
+    ``master.step_size``), and ``max_steps`` counts steps of ``step_size``. The
+    metadata's ``steps``, ``rejected_steps``, ``min_step_used`` and
+    ``max_step_used`` say what the controller did.
     """
     if not keep_in_memory and output_path is None and not consumers:
         raise ValueError("keep_in_memory=False needs an output_path or consumers: the samples must go somewhere")
-    n_steps, every = check_grid(start_time, stop_time, step_size, output_interval)
+    adaptive = step_control is not None
+    grid_step = step_control.min_step if adaptive else step_size
+    if adaptive:
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            raise ValueError(f"step_size must be a positive number of seconds, got {step_size!r}")
+        if not (math.isfinite(stop_time) and stop_time > start_time):
+            raise ValueError(f"stop_time ({stop_time!r}) must be after start_time ({start_time!r})")
+        quanta = (stop_time - start_time) / step_control.min_step
+        if abs(quanta - round(quanta)) > 1e-9 * max(1.0, quanta):
+            raise ValueError(f"the run length {stop_time - start_time} s is not a whole number of min_step ({step_control.min_step} s)")
+        if output_interval is not None and not (math.isfinite(output_interval) and output_interval > 0.0):
+            raise ValueError(f"output_interval must be a positive number of seconds, got {output_interval!r}")
+        n_steps = max(1, round((stop_time - start_time) / step_size))
+        rows = n_steps if output_interval is None else int((stop_time - start_time) / output_interval)
+    else:
+        n_steps, every = check_grid(start_time, stop_time, step_size, output_interval)
+        rows = n_steps // every
     if max_steps is not None and n_steps > max_steps:
         raise RunawayError(f"{n_steps:.3g} steps ({stop_time - start_time:g} s in steps of {step_size:g} s) exceed the limit of {max_steps:.3g}")
-    checkpoint_every = _checkpoint_steps(checkpoint_interval, checkpoint_path, step_size, output_path)
+    checkpoint_every = _checkpoint_steps(checkpoint_interval, checkpoint_path, grid_step, output_path)
     settings = {"start_time": start_time, "stop_time": stop_time, "step_size": step_size, "output_interval": output_interval,
                 "algorithm": algorithm, "predictor": predictor, "record": None if record is None else list(record),
-                "output_path": None if output_path is None else Path(output_path).name}
+                "output_path": None if output_path is None else Path(output_path).name,
+                "step_control": None if step_control is None else dataclasses.asdict(step_control)}
     execution = Execution(system, algorithm=algorithm, predictor=predictor, start_time=start_time, stop_time=stop_time,
                           manipulators=manipulators, files=files)
+    controller: StepController | None = None
     metadata: dict = {
         "coupling": algorithm, "predictor": predictor, "step_size": step_size, "stop_time": stop_time, "start_time": start_time,
+        "step_control": "fixed" if step_control is None else {"adaptive": dataclasses.asdict(step_control)},
         "fmus": {u.name: {"path": str(u.fmu.path), "sha256": _sha256(u.fmu.path)} for u in execution.bound.units},
     }
     try:
@@ -127,18 +158,19 @@ def simulate(
             raise ConfigurationError([f"checkpoint_interval: {p}" for p in unserializable])
         if resume is not None:
             _check_resumable(resume, settings, metadata["fmus"])
-        recorder = Recorder(execution.signal_names, interval=every * step_size, start_time=start_time, path=output_path,
+        interval = output_interval if adaptive else every * step_size
+        recorder = Recorder(execution.signal_names, interval=interval, start_time=start_time, path=output_path,
                             keep_in_memory=keep_in_memory, select=record, consumers=consumers,
-                            resume=None if resume is None else resume["recorder"])
+                            resume=None if resume is None else resume["recorder"], variable_steps=adaptive)
         if output_path is not None and check_disk:
-            _check_disk(Path(output_path), n_steps // every + 2, len(recorder.names) + 1, keep=resume is not None)
+            _check_disk(Path(output_path), rows + 2, len(recorder.names) + 1, keep=resume is not None)
     except BaseException:
         execution.terminate()
         raise
     wall_before = 0.0 if resume is None else resume["wall_time_s"]
     if resume is not None:
         metadata["resumed_at"] = resume["execution"].time
-    bar = Progress(n_steps) if progress else None
+    bar = Progress(start_time, stop_time) if progress else None
     # Ctrl-C sets a flag checked between steps: raised asynchronously, the
     # KeyboardInterrupt could land inside a Python unit's code, where
     # pythonfmu turns it into a fatal error of that unit.
@@ -154,24 +186,40 @@ def simulate(
         if resume is not None:
             execution.resume(resume["execution"])
             execution.observers = observers
-            if bar is not None:
-                bar.bar.update(execution.steps)
-        for _ in range(n_steps - execution.steps):
-            if interrupted:
-                raise KeyboardInterrupt
-            execution.step(step_size)
-            if on_step is not None:
-                on_step(execution.time)
-            if checkpoint_every is not None and execution.steps % checkpoint_every == 0 and execution.steps < n_steps:
-                write_checkpoint(checkpoint_path, {
-                    "caller": checkpoint_data, "settings": settings, "fmus": metadata["fmus"], "execution": execution.checkpoint(),
-                    "recorder": recorder.checkpoint(), "wall_time_s": wall_before + wallclock.perf_counter() - t_wall,
-                })
+        def write(**extra) -> None:
+            write_checkpoint(checkpoint_path, {
+                "caller": checkpoint_data, "settings": settings, "fmus": metadata["fmus"], "execution": execution.checkpoint(),
+                "recorder": recorder.checkpoint(), "wall_time_s": wall_before + wallclock.perf_counter() - t_wall, **extra,
+            })
+
+        if adaptive:
+            every_checkpoint = None if checkpoint_every is None else checkpoint_every * grid_step
+            controller = StepController(execution, step_control, stop_time, step_size,
+                                        breaks=None if every_checkpoint is None else _next_multiple(start_time, every_checkpoint))
+            if resume is not None:
+                controller.restore(resume["stepper"])
+            while not controller.done():
+                if interrupted:
+                    raise KeyboardInterrupt
+                controller.step()
+                if on_step is not None:
+                    on_step(execution.time)
+                if every_checkpoint is not None and not controller.done() and _on_multiple(execution.time, start_time, every_checkpoint):
+                    write(stepper=controller.state())
+        else:
+            for _ in range(n_steps - execution.steps):
+                if interrupted:
+                    raise KeyboardInterrupt
+                execution.step(step_size)
+                if on_step is not None:
+                    on_step(execution.time)
+                if checkpoint_every is not None and execution.steps % checkpoint_every == 0 and execution.steps < n_steps:
+                    write()
         recorder.finish(execution)
     except (FmuCallError, SignalError, KeyboardInterrupt, ValueError, RuntimeError) as exc:
         recorder.close()
         metadata["wall_time_s"] = wall_before + wallclock.perf_counter() - t_wall
-        metadata["steps"] = execution.steps
+        metadata.update(_step_metadata(execution, controller, step_size))
         was_interrupted = isinstance(exc, KeyboardInterrupt) or "KeyboardInterrupt" in str(exc)
         raise CoSimulationError("interrupted" if was_interrupted else str(exc), recorder.result(metadata), exc) from exc
     finally:
@@ -181,10 +229,28 @@ def simulate(
             bar.close()
         execution.terminate()
     wall = wall_before + wallclock.perf_counter() - t_wall
-    metadata.update(wall_time_s=wall, steps=n_steps, real_time_factor=(stop_time - start_time) / wall if wall > 0 else math.inf)
+    metadata.update(wall_time_s=wall, real_time_factor=(stop_time - start_time) / wall if wall > 0 else math.inf)
+    metadata.update(_step_metadata(execution, controller, step_size))
     if checkpoint_every is not None:
         Path(checkpoint_path).unlink(missing_ok=True)  # the run is complete: nothing to resume
     return recorder.result(metadata)
+
+
+def _step_metadata(execution: Execution, controller: StepController | None, step_size: float) -> dict:
+    if controller is not None:
+        return {**controller.stats.as_metadata(), "rejection": controller.reject}
+    return {"steps": execution.steps, "rejected_steps": 0, "min_step_used": step_size if execution.steps else None,
+            "max_step_used": step_size if execution.steps else None}
+
+
+def _next_multiple(origin: float, interval: float) -> Callable[[float], float]:
+    """The next multiple of ``interval`` after ``origin`` past a time (checkpoint times, as breakpoints)."""
+    return lambda t: origin + (math.floor((t - origin) / interval + 1e-9) + 1) * interval
+
+
+def _on_multiple(t: float, origin: float, interval: float) -> bool:
+    x = (t - origin) / interval
+    return abs(x - round(x)) < 1e-9
 
 
 def _checkpoint_steps(interval: float | None, path: str | Path | None, step_size: float, output_path: str | Path | None) -> int | None:

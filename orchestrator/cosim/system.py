@@ -28,13 +28,16 @@ class Unit:
     """One FMU instance: ``name`` is its instance name, ``parameters`` values by FMU variable name.
 
     ``isolate`` runs the instance in a child process (:mod:`orchestrator.fmi.isolated`):
-    a crash there fails the run instead of killing the master.
+    a crash there fails the run instead of killing the master. ``next_event`` names a
+    real output holding the time [s] of the unit's next event after the current
+    communication point (a schedule's next switch): variable steps end there.
     """
 
     name: str
     fmu: Path
     parameters: Mapping[str, ParameterValue] = field(default_factory=dict)
     isolate: bool = False
+    next_event: str | None = None
 
 
 @dataclass(frozen=True)

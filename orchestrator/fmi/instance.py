@@ -16,6 +16,7 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2FMUstate,
 )
 from fmpy.fmi3 import FMU3Slave
 
@@ -207,6 +208,19 @@ class Fmi2Instance(Instance):
         status = self._step(self._component, t, h, 1)
         if status > 1:
             self.check("fmi2DoStep", status)
+
+    # whole-system rollback saves every unit's state on every step: the raw calls, not fmpy's logging wrappers
+    def get_state(self) -> object:
+        state = fmi2FMUstate()
+        self.check("fmi2GetFMUstate", self._slave._functions["fmi2GetFMUstate"](self._component, ctypes.byref(state)))
+        return state
+
+    def set_state(self, state: object, time: float) -> None:
+        self.check("fmi2SetFMUstate", self._slave._functions["fmi2SetFMUstate"](self._component, state))
+        self.time = time
+
+    def free_state(self, state: object) -> None:
+        self.check("fmi2FreeFMUstate", self._slave._functions["fmi2FreeFMUstate"](self._component, ctypes.byref(state)))
 
     def set_integer(self, vrs: list[int], values: list[int]) -> None:
         arr = (ctypes.c_int * len(values))(*values)

@@ -17,7 +17,10 @@ import numpy as np  # noqa: E402
 
 from chassis_fmu.dynamics import wheel_label  # noqa: E402
 
+from ..cosim.observers import Recorder  # noqa: E402
 from ..cosim.results import RunResult  # noqa: E402
+
+STEP_COLUMN = Recorder.STEP_COLUMN
 
 FIGURE_POINTS = 5000  # samples per signal drawn: more than a figure has pixel columns (see RunResult.from_file)
 
@@ -143,6 +146,15 @@ def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str =
             ax.grid(True, alpha=0.3)
         ax1.legend(fontsize="small", ncol=2)
         written.append(_save(fig, out / "inputs.png"))
+    if _has(result, STEP_COLUMN):
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        ax.step(t, result[STEP_COLUMN] * 1e3, where="pre", color="tab:blue")
+        ax.set_yscale("log")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("communication step [ms]")
+        ax.set_title(f"{title} — error-controlled steps (the step each sample falls in)".strip(" —"))
+        ax.grid(True, which="both", alpha=0.3)
+        written.append(_save(fig, out / "step_size.png"))
     return written
 
 

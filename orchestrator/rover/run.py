@@ -7,9 +7,15 @@ from pathlib import Path
 
 from ..cosim import CoSimulationError, ParameterEvents, RunResult, simulate
 from ..cosim.run import MAX_STEPS
+from ..cosim.stepping import AdaptiveSteps
 from .inputs import DriveInputs
 from .spec import SystemSpec
 from .topology import ParameterChange, rover_system
+
+# The scenarios' default step control, chosen from the accuracy-cost table of docs/engine.md:
+# every thesis maneuver (N = 6, 8) within 0.1 % of range of the monolithic reference. max_step
+# stays below the ~66 ms where the coupled vertical motion of chassis and wheels turns unstable.
+STEP_CONTROL = AdaptiveSteps(tolerance=0.01, min_step=1e-4, max_step=0.05)
 
 COUPLINGS = ("gauss-seidel", "jacobi")
 EXTRAPOLATIONS = ("hold", "linear")
@@ -38,14 +44,16 @@ def run_cosimulation(
     checkpoint_path: str | Path | None = None,
     checkpoint_data: object = None,
     resume: dict | None = None,
+    step_control: AdaptiveSteps | None = None,
 ) -> RunResult:
     """Co-simulate the rover ``system`` under ``inputs`` from ``start_time`` to ``stop_time`` [s].
 
     The chassis, the wheel units and the driver unit (which plays ``inputs``)
     are connected by :mod:`.topology`; ``coupling`` is the engine's
     algorithm, ``extrapolation`` its predictor policy. ``output_interval``,
-    ``record``, ``output_path``, ``keep_in_memory``, ``consumers``, ``max_steps``, ``check_disk``
-    and the checkpoint arguments are as for :func:`orchestrator.cosim.simulate`. On a failure the units are freed and
+    ``record``, ``output_path``, ``keep_in_memory``, ``consumers``, ``max_steps``, ``check_disk``,
+    ``step_control`` (error-controlled steps; ``step_size`` is then the first step) and the checkpoint
+    arguments are as for :func:`orchestrator.cosim.simulate`. On a failure the units are freed and
     :class:`~orchestrator.cosim.CoSimulationError` carries the results up to
     the last good step.
     """
@@ -62,7 +70,7 @@ def run_cosimulation(
                 algorithm=coupling, predictor=extrapolation, manipulators=manipulators, record=record, output_path=output_path,
                 keep_in_memory=keep_in_memory, consumers=consumers, progress=progress, on_step=on_step, files=rover.files,
                 max_steps=max_steps, check_disk=check_disk, checkpoint_interval=checkpoint_interval,
-                checkpoint_path=checkpoint_path, checkpoint_data=checkpoint_data, resume=resume,
+                checkpoint_path=checkpoint_path, checkpoint_data=checkpoint_data, resume=resume, step_control=step_control,
             )
         except CoSimulationError as exc:
             exc.result.metadata["skipped_parameters"] = rover.skipped_parameters

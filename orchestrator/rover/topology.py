@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, MAX_SEATS
-from driver_fmu.ports import PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
+from driver_fmu.ports import NEXT_EVENT, PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from driver_fmu.schedule import PathProgram, encode_schedules
 from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
@@ -322,7 +322,10 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 parameters[unit_spec.mapping("terrain_z").variable] = terrain.values[0]
         parameters.update(unit_spec.parameters)
         ports[name] = found
-        units.append(Unit(name, fmu.path, parameters, isolate=unit_spec.isolate))
+        # a driver that announces its schedules' switches lets variable steps end on them
+        next_event = unit_spec.mapping(NEXT_EVENT).variable if name == DRIVER else None
+        units.append(Unit(name, fmu.path, parameters, isolate=unit_spec.isolate,
+                          next_event=next_event if next_event in fmu.variables else None))
     if CHASSIS in fmus:
         n_param = spec.chassis.mapping("n_wheels").variable
         if n_param not in fmus[CHASSIS].variables:
