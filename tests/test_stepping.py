@@ -82,13 +82,13 @@ def test_settings_are_checked(toy_fmus):
 
 def _rover_run(fmu_dir, name: str = "front_steer.toml", **kwargs):
     from orchestrator.apps.scenario import load_scenario
-    from orchestrator.rover.run import run_cosimulation
+    from orchestrator.rover.run import STEP_CONTROL, run_cosimulation
 
     scenario = load_scenario(SCENARIO_DIR / name)
     system = scenario.system(fmu_dir)
     stop = kwargs.pop("stop_time", scenario.duration)
     return run_cosimulation(system, scenario.inputs(system.rover), stop_time=stop, step_size=scenario.step_size,
-                            step_control=kwargs.pop("step_control", scenario.step_control), **kwargs)
+                            step_control=kwargs.pop("step_control", STEP_CONTROL), **kwargs)
 
 
 def test_the_rover_steps_land_on_the_drivers_switches_and_restart_there(fmu_dir):
@@ -140,21 +140,30 @@ def test_an_adaptive_run_resumes_from_its_checkpoint_to_the_same_bytes(tmp_path,
     assert resumed.metadata["steps"] > 0
 
 
+def load_scenario_text(tmp_path, text: str):
+    from orchestrator.apps.scenario import load_scenario
+
+    f = tmp_path / "plain.toml"
+    f.write_text(text)
+    return load_scenario(f)
+
+
 def test_scenario_keys_of_the_step_control(tmp_path, capsys):
     from orchestrator.apps.cli import main
     from orchestrator.apps.scenario import load_scenario
 
     base = short_turn(2.0)
     f = tmp_path / "s.toml"
-    f.write_text(base.replace("[run]\n", '[run]\ntolerance = 0.02\nmax_step = 0.04\nreject = false\n'))
+    assert load_scenario_text(tmp_path, base).step_control is None  # fixed steps unless asked for
+    f.write_text(base.replace("[run]\n", '[run]\nstep_control = "adaptive"\ntolerance = 0.02\nmax_step = 0.04\nreject = false\n'))
     scenario = load_scenario(f)
     assert scenario.step_control == AdaptiveSteps(tolerance=0.02, min_step=1e-4, max_step=0.04, reject=False)
     assert load_scenario(f, step_control="fixed").step_control is None
     assert load_scenario(f, tolerance=0.1).step_control.tolerance == 0.1
     cases = {
-        '[run]\nstep_control = "fixed"\ntolerance = 0.01\n': "run.tolerance: applies to step_control = 'adaptive' only",
-        '[run]\nmax_step = 0.001\n': "run.step: expected the first step between min_step (0.0001 s) and max_step (0.001 s), got 0.005",
-        '[run]\nmin_step = 0.0003\n': "run.min_step: expected the duration (2.0 s) to be a whole number of min_step, got 0.0003",
+        '[run]\ntolerance = 0.01\n': "run.tolerance: applies to step_control = 'adaptive' only",
+        '[run]\nstep_control = "adaptive"\nmax_step = 0.001\n': "run.step: expected the first step between min_step (0.0001 s) and max_step (0.001 s), got 0.005",
+        '[run]\nstep_control = "adaptive"\nmin_step = 0.0003\n': "run.min_step: expected the duration (2.0 s) to be a whole number of min_step, got 0.0003",
         '[run]\nstep_control = "sometimes"\n': "run.step_control",
     }
     for replacement, message in cases.items():
@@ -163,7 +172,7 @@ def test_scenario_keys_of_the_step_control(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
     f.write_text(base)
-    assert main(["run", str(f), "--out", str(tmp_path / "out"), "--step-control", "fixed", "--tolerance", "0.1"]) == 2
+    assert main(["run", str(f), "--out", str(tmp_path / "out"), "--tolerance", "0.1"]) == 2
     assert "--tolerance: applies to adaptive steps only" in capsys.readouterr().err
 
 
@@ -174,7 +183,7 @@ def test_a_run_reports_its_steps_and_draws_them(tmp_path, fmu_dir, monkeypatch):
     f = tmp_path / "s.toml"
     f.write_text(short_turn(2.0))
     out = tmp_path / "out"
-    assert main(["run", str(f), "--out", str(out), "--quiet", "--no-report"]) == 0
+    assert main(["run", str(f), "--out", str(out), "--quiet", "--no-report", "--step-control", "adaptive"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] < 2.0 / 0.005
     assert summary["rejected_steps"] >= 0 and 1e-4 <= summary["min_step_used"] <= summary["max_step_used"] <= 0.05

@@ -101,7 +101,7 @@ class Scenario:
     seats: tuple[tuple[float, float, float], ...] = DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     ride_start: float = 0.0  # [s] ride comfort evaluated from then on
     checkpoint_interval: float | None = None  # [s] of simulated time between two checkpoints; None: none
-    step_control: AdaptiveSteps | None = STEP_CONTROL  # error-controlled steps from step_size on; None: fixed steps of step_size
+    step_control: AdaptiveSteps | None = None  # error-controlled steps from step_size on; None: fixed steps of step_size
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -467,7 +467,7 @@ ADAPTIVE_KEYS = ("tolerance", "min_step", "max_step", "reject")
 
 def _step_control(run: Table, duration: float, step: float, kind: str | None, tolerance: float | None) -> AdaptiveSteps | None:
     """``[run] step_control`` and its settings (None: fixed steps); ``kind`` and ``tolerance`` override the file's."""
-    written = run.string("step_control", "adaptive", choices=("adaptive", "fixed"))
+    written = run.string("step_control", "fixed", choices=("adaptive", "fixed"))
     kind = kind or written
     if kind == "fixed":
         if tolerance is not None:

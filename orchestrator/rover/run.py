@@ -12,9 +12,10 @@ from .inputs import DriveInputs
 from .spec import SystemSpec
 from .topology import ParameterChange, rover_system
 
-# The scenarios' default step control, chosen from the accuracy-cost table of docs/engine.md:
-# every thesis maneuver (N = 6, 8) within 0.1 % of range of the monolithic reference. max_step
-# stays below the ~66 ms where the coupled vertical motion of chassis and wheels turns unstable.
+# The settings of adaptive steps when a scenario asks for them (step_control = "adaptive"), chosen
+# from the accuracy-cost table (docs/step_size_table.md): every thesis maneuver (N = 6, 8) within
+# 0.1 % of range of the monolithic reference. max_step stays below the ~66 ms where the coupled
+# vertical motion of chassis and wheels turns unstable.
 STEP_CONTROL = AdaptiveSteps(tolerance=0.01, min_step=1e-4, max_step=0.05)
 
 COUPLINGS = ("gauss-seidel", "jacobi")
