@@ -4,8 +4,8 @@ For each wheel count it prints the wall time, the real-time factor (simulated
 s / wall s), the microseconds per macro step and the largest error against the
 monolithic reference (% of range over X, Y, yaw, v_x) of
 
-- our master running the built FMUs with the scenario's default error-controlled
-  steps, and at fixed steps (and, from one instrumented fixed-step run, the
+- our master running the built FMUs with error-controlled steps (the scenario's
+  settings, else the defaults of ``[run] step_control = "adaptive"``), and at fixed steps (and, from one instrumented fixed-step run, the
   share of the wall time spent inside FMU calls, the rest being the master);
 - the monolithic reference solver;
 - libcosimpy (the Open Simulation Platform's master) and Ecos (ecospy) running
@@ -40,7 +40,7 @@ from orchestrator import fmi  # noqa: E402
 from orchestrator.apps.export import export_ssp
 from orchestrator.apps.scenario import load_scenario
 from orchestrator.rover.reference import simulate_reference
-from orchestrator.rover.run import run_cosimulation
+from orchestrator.rover.run import STEP_CONTROL, run_cosimulation
 from orchestrator.rover.spec import default_fmu_dir
 from orchestrator.tools.build import build_fmus, fmus_up_to_date
 
@@ -91,7 +91,7 @@ class CallTimer:
 def ours(scenario, fmu_dir: Path, step: float, adaptive: bool = False):
     system = scenario.system(fmu_dir)
     inputs = scenario.inputs(system.rover)
-    control = scenario.step_control if adaptive else None
+    control = (scenario.step_control or STEP_CONTROL) if adaptive else None
     return lambda: run_cosimulation(system, inputs, stop_time=scenario.duration, step_size=step, output_interval=scenario.output_interval,
                                     step_control=control)
 
