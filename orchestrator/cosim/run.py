@@ -62,6 +62,22 @@ def check_grid(start_time: float, stop_time: float, step_size: float, output_int
     return n_steps, every
 
 
+def check_adaptive_grid(start_time: float, stop_time: float, step_size: float, control: AdaptiveSteps,
+                        output_interval: float | None) -> tuple[int, int]:
+    """(steps of ``step_size`` the run spans, rows it records) of an error-controlled run; ValueError naming the bad argument."""
+    if not (math.isfinite(step_size) and step_size > 0.0):
+        raise ValueError(f"step_size must be a positive number of seconds, got {step_size!r}")
+    if not (math.isfinite(stop_time) and stop_time > start_time):
+        raise ValueError(f"stop_time ({stop_time!r}) must be after start_time ({start_time!r})")
+    quanta = (stop_time - start_time) / control.min_step
+    if abs(quanta - round(quanta)) > 1e-9 * max(1.0, quanta):
+        raise ValueError(f"the run length {stop_time - start_time} s is not a whole number of min_step ({control.min_step} s)")
+    if output_interval is not None and not (math.isfinite(output_interval) and output_interval > 0.0):
+        raise ValueError(f"output_interval must be a positive number of seconds, got {output_interval!r}")
+    n_steps = max(1, round((stop_time - start_time) / step_size))
+    return n_steps, n_steps if output_interval is None else int((stop_time - start_time) / output_interval)
+
+
 def simulate(
     system: System,
     *,
@@ -123,17 +139,7 @@ def simulate(
     adaptive = step_control is not None
     grid_step = step_control.min_step if adaptive else step_size
     if adaptive:
-        if not (math.isfinite(step_size) and step_size > 0.0):
-            raise ValueError(f"step_size must be a positive number of seconds, got {step_size!r}")
-        if not (math.isfinite(stop_time) and stop_time > start_time):
-            raise ValueError(f"stop_time ({stop_time!r}) must be after start_time ({start_time!r})")
-        quanta = (stop_time - start_time) / step_control.min_step
-        if abs(quanta - round(quanta)) > 1e-9 * max(1.0, quanta):
-            raise ValueError(f"the run length {stop_time - start_time} s is not a whole number of min_step ({step_control.min_step} s)")
-        if output_interval is not None and not (math.isfinite(output_interval) and output_interval > 0.0):
-            raise ValueError(f"output_interval must be a positive number of seconds, got {output_interval!r}")
-        n_steps = max(1, round((stop_time - start_time) / step_size))
-        rows = n_steps if output_interval is None else int((stop_time - start_time) / output_interval)
+        n_steps, rows = check_adaptive_grid(start_time, stop_time, step_size, step_control, output_interval)
     else:
         n_steps, every = check_grid(start_time, stop_time, step_size, output_interval)
         rows = n_steps // every
