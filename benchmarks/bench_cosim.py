@@ -216,9 +216,10 @@ class Row:
 
 
 def largest_error(reference, time, values: dict) -> float:
-    """Largest deviation from the reference over X, Y, yaw and v_x, in % of each one's range."""
+    """Largest deviation from the reference over X, Y, yaw and v_x (those in ``values``: the other
+    masters' runs record X, Y and yaw), in % of each one's range."""
     worst = 0.0
-    for name in ("X", "Y", "yaw", "vx"):
+    for name in (n for n in ("X", "Y", "yaw", "vx") if n in values):
         ref = reference[f"chassis.{name}"]
         span = float(np.ptp(ref))
         if span > 1e-6:
@@ -280,12 +281,12 @@ def measure(n: int, args, fmu_dir: Path, work: Path, null_dir: Path) -> Row:
 
 def report(rows: list[Row], repeats: int) -> None:
     print(f"front steering, {rows[0].duration:g} s simulated, medians of {repeats} runs\n")
-    print("| N | who | steps | wall [s] | real-time factor | us per step | largest error [% of range] |")
+    print("| N | who | steps | wall [s] | real-time factor | us per step | largest error [% of range; X, Y, yaw, v_x (other masters: X, Y, yaw)] |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         fixed = f"{r.step * 1e3:g} ms"
         for who, seconds, steps, error in (
-            ("rover-cosim, default adaptive steps", r.adaptive, r.adaptive_steps, r.errors["adaptive"]),
+            ("rover-cosim, adaptive steps (step_control = \"adaptive\")", r.adaptive, r.adaptive_steps, r.errors["adaptive"]),
             (f"rover-cosim, fixed {fixed}", r.ours, r.steps, r.errors["ours"]),
             ("monolithic reference (Radau)", r.reference, None, 0.0),
             (f"libcosimpy, our SSP export, fixed {fixed}", r.libcosim, r.steps, r.errors["libcosim"]),

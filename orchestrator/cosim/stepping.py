@@ -189,7 +189,9 @@ class StepController:
         if restart:
             self.m, self.err_prev = self.m_first, 1.0
             return
-        if err > 0.0 and math.isfinite(err):
+        if not math.isfinite(err):  # kept only because it was the shortest step
+            factor = _SHRINK
+        elif err > 0.0:
             c = self.control
             factor = c.safety * err ** (-0.7 / _ORDER) * self.err_prev ** (0.4 / _ORDER)
             self.err_prev = max(err, 1e-4)
