@@ -4,7 +4,7 @@ Two units that integrate the same quantity can drift apart when the step
 changes (the chassis' heave and pitch, and each wheel's unsprung position,
 meet in the suspension force). This runs the 6-wheel slalom of
 ``long_run.py`` (steering 0, +5, 0, -5 deg, switching every 10 s) for an
-hour twice, through ``rover-cosim run``: with the default adaptive steps and
+hour twice, through ``rover-cosim run``: with adaptive steps (``--step-control adaptive``) and
 with fixed 5 ms steps, a sample a second, each process pinned to its own core.
 It prints, for heave, pitch, roll and every unsprung position, the largest
 magnitude over the hour in each run, the largest magnitude in the last ten
@@ -48,7 +48,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="rover_drift_") as tmp:
         work = Path(tmp)
         scenario = write_slalom(work / "slalom.toml", args.seconds, args.wheels, output_interval=1.0)
-        runs = {"adaptive": (work / "adaptive", []), "fixed 5 ms": (work / "fixed", ["--step-control", "fixed"])}
+        runs = {"adaptive": (work / "adaptive", ["--step-control", "adaptive"]), "fixed 5 ms": (work / "fixed", ["--step-control", "fixed"])}
         t0 = time.perf_counter()
         procs = {label: run(scenario, out, core, extra) for core, (label, (out, extra)) in enumerate(runs.items())}
         rss = {label: 0.0 for label in runs}

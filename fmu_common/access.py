@@ -22,6 +22,10 @@ class PortAccess:
 
     ports: list[Port] = []
     ERROR: Any = None
+    vector_outputs: tuple[str, ...] = ()  # names of the values output_values() returns, in its order
+
+    def output_values(self) -> tuple[Any, ...]:
+        raise NotImplementedError
 
     def _index(self, types: list[str]) -> None:
         """Tables per value reference, from the registered variables (``self.vars``) and their ``types``."""
@@ -31,6 +35,10 @@ class PortAccess:
         self._names = [v.name for v in self.vars.values()]
         self._types = types
         self._by_type = {kind: frozenset(vr for vr, t in enumerate(types) if t == kind) for kind in TYPES}
+        # outputs that one call computes together (``output_values()``, in the order of ``vector_outputs``)
+        # are read by their place in it, not each through its getter
+        place = {name: i for i, name in enumerate(self.vector_outputs)}
+        self._vector_place = [place.get(v.name, -1) for v in self.vars.values()] if place else None
         held = {p.name for p in self.ports if p.causality != "output"}  # what an FMU state holds besides the internals
         self._state_getters = [(v.name, v.getter) for v in self.vars.values() if v.name in held]
         self._state_setters = {v.name: v.setter for v in self.vars.values() if v.name in held}
@@ -74,6 +82,11 @@ class PortAccess:
             return [missing] * len(vrs)
         getters = self._getters
         try:
+            if self._vector_place is not None:
+                places = [self._vector_place[vr] for vr in vrs]
+                if min(places, default=-1) >= 0:
+                    values = self.output_values()
+                    return [values[i] for i in places]
             return [getters[vr]() for vr in vrs]
         except Exception as exc:
             self._fail(call, exc)

@@ -190,3 +190,24 @@ def test_a_run_reports_its_steps_and_draws_them(tmp_path, fmu_dir, monkeypatch):
     assert summary["scenario"]["step_control"]["adaptive"]["tolerance"] == 0.01
     assert (out / "figures" / "step_size.png").stat().st_size > 0
     assert "master.step_size" in (out / "results.csv").read_text().splitlines()[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [6, 8])
+@pytest.mark.parametrize("name", ("accel_coast", "front_steer", "double_steer", "motor_loss"))
+def test_every_thesis_maneuver_with_adaptive_steps_agrees_with_the_reference(fmu_dir, name, n):
+    from orchestrator.apps.scenario import load_scenario
+    from orchestrator.rover.run import STEP_CONTROL, run_cosimulation
+
+    from .runs import SCENARIO_FILES, reference, relative_error
+
+    scenario = load_scenario(SCENARIO_DIR / SCENARIO_FILES[name], n_wheels=n)
+    system = scenario.system(fmu_dir)
+    result = run_cosimulation(system, scenario.inputs(system.rover), stop_time=scenario.duration, step_size=scenario.step_size,
+                              output_interval=0.01, step_control=STEP_CONTROL)
+    ref = reference(name, n)
+    for signal in ("chassis.X", "chassis.Y", "chassis.yaw", "chassis.vx"):
+        error = relative_error(result, ref, signal)
+        # the table measured at most 0.23 % (the 6-wheel motor loss's stall), 0.06 % elsewhere
+        assert error is None or error < (0.004 if name == "motor_loss" and n == 6 else 0.001), f"{signal}: {error:.4%} of its range"
+    assert result.metadata["steps"] < (6000 if name == "motor_loss" and n == 6 else 1000)  # 5 ms fixed: 6000

@@ -45,6 +45,7 @@ class WheelSuspension(PortSlave):
 
     description = "Wheel-suspension unit of a lunar rover: 2-DOF quarter car, wheel spin, Bekker/Janosi-Hanamoto soil (SPEC §3)"
     ports = PORTS
+    vector_outputs = OUTPUT_NAMES
 
     def __init__(self, **kwargs: Any) -> None:
         self._values = {p.name: p.start for p in PORTS if p.causality != "output"}
@@ -114,6 +115,9 @@ class WheelSuspension(PortSlave):
 
     def _current_state(self) -> WheelState:
         return self._state if self._state is not None else initial_state(self.params, self._values["omega0"])
+
+    def output_values(self):
+        return self._outputs()
 
     def _outputs(self):
         if self._out is None:

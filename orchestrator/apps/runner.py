@@ -30,7 +30,7 @@ from ..tools.build import build_fmus, built_fmi_version, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
 
 CHECKPOINT_FILE = "checkpoint.pkl"
-STEP_KEYS = ("steps", "rejected_steps", "min_step_used", "max_step_used")  # what the run's steps were, for summary.json
+STEP_KEYS = ("steps", "rejected_steps", "kept_over_tolerance", "min_step_used", "max_step_used")  # what the run's steps were, for summary.json
 
 
 @dataclass

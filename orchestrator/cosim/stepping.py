@@ -16,7 +16,11 @@ runs them over one execution:
 - **Rejection**: a step whose error exceeds 1 is rolled back (every unit's
   FMU state and the master's, :meth:`~.execution.Execution.save_state`) and
   retried shorter, unless ``reject`` is off, a unit cannot save its state
-  (its FMU's canGetAndSetFMUstate is false) or it was the shortest step.
+  (its FMU's canGetAndSetFMUstate is false) or it was the shortest step. The
+  state is not saved for a step no longer than the last accepted one whose
+  error was below 0.25 (saving costs more than such a step's rare rejection);
+  one that exceeds the tolerance all the same is kept, counted in
+  ``kept_over_tolerance``, and the next step shrinks.
 - **Grid**: every step is a whole number of quanta of ``min_step``; the time
   counts quanta (never a running sum), so steps land exactly on the stop time
   and on the **breakpoints**: each unit's ``next_event`` output (its schedule's
@@ -38,6 +42,7 @@ _ORDER = 2  # the defect's order in h: the exponents of the PI controller are ov
 _GROW = 2.0
 _SHRINK = 0.2
 _GROUP_SHARE = 0.01  # of the magnitudes of inputs of the same unit, the least an input's scale is
+_SAFE_ERROR = 0.25  # a step no longer than the last, whose error was below this, is taken without saving the state
 
 
 @dataclass(frozen=True)
@@ -68,9 +73,10 @@ class StepStatistics:
     rejected: int = 0
     min_step: float = math.inf
     max_step: float = 0.0
+    unsaved: int = 0  # steps over the tolerance kept because they had been judged safe (no state saved)
 
     def as_metadata(self) -> dict:
-        return {"steps": self.steps, "rejected_steps": self.rejected,
+        return {"steps": self.steps, "rejected_steps": self.rejected, "kept_over_tolerance": self.unsaved,
                 "min_step_used": self.min_step if self.steps else None, "max_step_used": self.max_step if self.steps else None}
 
 
@@ -109,6 +115,7 @@ class StepController:
         # rolling back needs every unit's FMU state
         self.reject = control.reject and all(u.fmu.model_description.coSimulation.canGetAndSetFMUstate for u in execution.bound.units)
         self.stats = StepStatistics()
+        self._last_m, self._last_error = 0, math.inf  # the last accepted step, for _safe
         self._update_scale()
 
     # --- the loop ------------------------------------------------------------
@@ -121,13 +128,15 @@ class StepController:
         while True:
             m, lands = self._plan()
             h = m * self.quantum
-            saved = ex.save_state() if self.reject and m > 1 else None
+            saved = ex.save_state() if self.reject and m > 1 and not self._safe(m) else None
             try:
                 ex.step(h, quantum=self.quantum, observe=False)
                 err = self.error()
                 # a switch at the step's end shows in the inputs' end values through direct
                 # feedthrough: the defect is then no error of this step, which stands
                 switched = lands or ex.algorithm.discrete_inputs_changed()
+                if not switched and not err <= 1.0 and saved is None and m > 1:
+                    self.stats.unsaved += 1  # judged safe, it was not: kept, and the next step shrinks
                 if saved is not None and not switched and not err <= 1.0:  # NaN: rejected too
                     ex.restore_state(saved)
                     self.stats.rejected += 1
@@ -150,6 +159,11 @@ class StepController:
         return float(self._ratio.max()) / self.control.tolerance
 
     # --- inside ---------------------------------------------------------------
+    def _safe(self, m: int) -> bool:
+        """Whether a step of ``m`` quanta is so unlikely to be rejected that saving the state for it
+        is not worth its cost: no longer than the last accepted one, whose error was below a quarter."""
+        return self._last_error < _SAFE_ERROR and m <= self._last_m
+
     def _k_now(self) -> int:
         return round((self.execution.time - self.origin) / self.quantum)
 
@@ -181,6 +195,7 @@ class StepController:
         return k_best
 
     def _accept(self, m: int, h: float, err: float, restart: bool) -> None:
+        self._last_m, self._last_error = m, (err if math.isfinite(err) and not restart else math.inf)
         s = self.stats
         s.steps += 1
         s.min_step = min(s.min_step, h)
@@ -212,10 +227,11 @@ class StepController:
     def state(self) -> dict:
         s = self.stats
         return {"m": self.m, "err_prev": self.err_prev, "own_scale": self._own_scale.copy(), "group_scale": self._group_scale.copy(),
-                "stats": (s.steps, s.rejected, s.min_step, s.max_step)}
+                "last": (self._last_m, self._last_error), "stats": (s.steps, s.rejected, s.min_step, s.max_step, s.unsaved)}
 
     def restore(self, state: dict) -> None:
         self.m, self.err_prev = state["m"], state["err_prev"]
+        self._last_m, self._last_error = state["last"]
         np.copyto(self._own_scale, state["own_scale"])
         np.copyto(self._group_scale, state["group_scale"])
         np.maximum(self._own_scale, _GROUP_SHARE * self._group_scale.take(self._group), out=self.scale)
