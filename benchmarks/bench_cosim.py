@@ -286,7 +286,7 @@ def report(rows: list[Row], repeats: int) -> None:
     for r in rows:
         fixed = f"{r.step * 1e3:g} ms"
         for who, seconds, steps, error in (
-            ("rover-cosim, adaptive steps (step_control = \"adaptive\")", r.adaptive, r.adaptive_steps, r.errors["adaptive"]),
+            ("rover-cosim, adaptive steps", r.adaptive, r.adaptive_steps, r.errors["adaptive"]),
             (f"rover-cosim, fixed {fixed}", r.ours, r.steps, r.errors["ours"]),
             ("monolithic reference (Radau)", r.reference, None, 0.0),
             (f"libcosimpy, our SSP export, fixed {fixed}", r.libcosim, r.steps, r.errors["libcosim"]),

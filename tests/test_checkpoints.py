@@ -126,7 +126,7 @@ def test_what_cannot_be_checkpointed_or_resumed_is_refused(tmp_path, fmu_dir, ca
     out = tmp_path / "out"
     err = _one_line_error(capsys, "run", str(f), "--out", str(out), "--step-control", "adaptive", "--checkpoint-every", "0.00715")
     assert "--checkpoint-every: expected a positive multiple of the min_step (0.0001 s), got 0.00715" in err
-    err = _one_line_error(capsys, "run", str(f), "--out", str(out), "--checkpoint-every", "0.0071")
+    err = _one_line_error(capsys, "run", str(f), "--out", str(out), "--step-control", "fixed", "--checkpoint-every", "0.0071")
     assert "--checkpoint-every: expected a positive multiple of the step (0.005 s), got 0.0071" in err
     parquet = tmp_path / "p.toml"
     parquet.write_text(short_turn(2.0).replace("[run]\n", "[run]\ncheckpoint_interval = 1.0\n") + '\n[record]\nformat = "parquet"\n')

@@ -94,7 +94,7 @@ def test_the_runaway_guard_knows_the_free_disk(tmp_path, fmus_env, monkeypatch, 
     monkeypatch.setattr(engine_run.shutil, "disk_usage", lambda _: usage._replace(free=10_000))
     assert main(["run", str(_scenario(tmp_path)), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "42 rows of 149 columns need about 0.000128 GiB in results.csv, the disk has 9.31e-06 GiB free" in err, err
+    assert "42 rows of 150 columns need about 0.000129 GiB in results.csv, the disk has 9.31e-06 GiB free" in err, err
     assert not (tmp_path / "out" / "results.csv").exists()
 
 

@@ -72,7 +72,7 @@ def test_run_writes_results_summary_and_figures(fmu_dir, tmp_path):
     assert len(result.time) == 41 and result.time[0] == 0.0
     assert np.array_equal(result["chassis.X"], outcome.result["chassis.X"])
     expected = {"trajectory", "velocity", "acceleration", "pitch", "roll", "yaw", "wheel_load", "sinkage", "Fx_wheel", "Fy_wheel", "slip",
-                "slip_angle", "traction", "omega", "inputs"}
+                "slip_angle", "traction", "omega", "inputs", "step_size"}
     assert {p.stem for p in (out / "figures").glob("*.png")} == expected
 
 

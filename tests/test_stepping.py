@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from orchestrator.cosim import AdaptiveSteps, InputOverride, simulate
+from orchestrator.rover.run import STEP_CONTROL
 
 from .runs import SCENARIO_DIR, short_turn
 from .test_engine import STOP, TOY, toy_system
@@ -82,7 +83,7 @@ def test_settings_are_checked(toy_fmus):
 
 def _rover_run(fmu_dir, name: str = "front_steer.toml", **kwargs):
     from orchestrator.apps.scenario import load_scenario
-    from orchestrator.rover.run import STEP_CONTROL, run_cosimulation
+    from orchestrator.rover.run import run_cosimulation
 
     scenario = load_scenario(SCENARIO_DIR / name)
     system = scenario.system(fmu_dir)
@@ -154,14 +155,19 @@ def test_scenario_keys_of_the_step_control(tmp_path, capsys):
 
     base = short_turn(2.0)
     f = tmp_path / "s.toml"
-    assert load_scenario_text(tmp_path, base).step_control is None  # fixed steps unless asked for
+    # nothing said: adaptive steps where they were validated (an open-loop run on level ground), fixed elsewhere
+    plain = load_scenario_text(tmp_path, base)
+    assert plain.step_control == STEP_CONTROL and plain.step_control_chosen
+    held = base.replace("[inputs.torque]\ntimes = [0.0]\nvalues = [1.0]\n", "[inputs.speed]\ntimes = [0.0]\nvalues_kmh = [10.0]\n")
+    assert load_scenario_text(tmp_path, held).step_control is None  # a speed hold: closed loop
+    assert load_scenario(SCENARIO_DIR / "front_steer.toml", slip_model="transient").step_control is None
     f.write_text(base.replace("[run]\n", '[run]\nstep_control = "adaptive"\ntolerance = 0.02\nmax_step = 0.04\nreject = false\n'))
     scenario = load_scenario(f)
     assert scenario.step_control == AdaptiveSteps(tolerance=0.02, min_step=1e-4, max_step=0.04, reject=False)
     assert load_scenario(f, step_control="fixed").step_control is None
     assert load_scenario(f, tolerance=0.1).step_control.tolerance == 0.1
     cases = {
-        '[run]\ntolerance = 0.01\n': "run.tolerance: applies to step_control = 'adaptive' only",
+        '[run]\nstep_control = "fixed"\ntolerance = 0.01\n': "run.tolerance: applies to step_control = 'adaptive' only",
         '[run]\nstep_control = "adaptive"\nmax_step = 0.001\n': "run.step: expected the first step between min_step (0.0001 s) and max_step (0.001 s), got 0.005",
         '[run]\nstep_control = "adaptive"\nmin_step = 0.0003\n': "run.min_step: expected the duration (2.0 s) to be a whole number of min_step, got 0.0003",
         '[run]\nstep_control = "sometimes"\n': "run.step_control",
@@ -172,7 +178,7 @@ def test_scenario_keys_of_the_step_control(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
     f.write_text(base)
-    assert main(["run", str(f), "--out", str(tmp_path / "out"), "--tolerance", "0.1"]) == 2
+    assert main(["run", str(f), "--out", str(tmp_path / "out"), "--step-control", "fixed", "--tolerance", "0.1"]) == 2
     assert "--tolerance: applies to adaptive steps only" in capsys.readouterr().err
 
 
@@ -197,7 +203,7 @@ def test_a_run_reports_its_steps_and_draws_them(tmp_path, fmu_dir, monkeypatch):
 @pytest.mark.parametrize("name", ("accel_coast", "front_steer", "double_steer", "motor_loss"))
 def test_every_thesis_maneuver_with_adaptive_steps_agrees_with_the_reference(fmu_dir, name, n):
     from orchestrator.apps.scenario import load_scenario
-    from orchestrator.rover.run import STEP_CONTROL, run_cosimulation
+    from orchestrator.rover.run import run_cosimulation
 
     from .runs import SCENARIO_FILES, reference, relative_error
 

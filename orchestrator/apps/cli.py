@@ -247,7 +247,8 @@ def _overrides(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--soil-model", choices=("thesis", "wong_reece"),
                         help="every wheel's soil model, over the file's: thesis (SPEC §3, default) or wong_reece (SPEC §10)")
     parser.add_argument("--step-control", choices=("adaptive", "fixed"),
-                        help="error-controlled steps from --step on, or fixed steps of --step (default), over the file's [run] step_control")
+                        help="error-controlled steps from --step on, or fixed steps of --step, over the file's [run] step_control"
+                             " (default: adaptive for open-loop runs on level ground, fixed elsewhere)")
     parser.add_argument("--tolerance", type=float, help="tolerance of the adaptive steps, over the file's [run] tolerance (default 0.01)")
 
 

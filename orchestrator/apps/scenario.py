@@ -102,6 +102,7 @@ class Scenario:
     ride_start: float = 0.0  # [s] ride comfort evaluated from then on
     checkpoint_interval: float | None = None  # [s] of simulated time between two checkpoints; None: none
     step_control: AdaptiveSteps | None = None  # error-controlled steps from step_size on; None: fixed steps of step_size
+    step_control_chosen: bool = False  # the scenario's kind chose it ([run] step_control not given; see settle_step_control)
 
     def as_dict(self) -> dict[str, Any]:
         """The scenario as run (JSON-able), for the run's summary."""
@@ -111,6 +112,7 @@ class Scenario:
             "output_interval": self.output_interval, "coupling": self.coupling, "extrapolation": self.extrapolation,
             "checkpoint_interval": self.checkpoint_interval,
             "step_control": "fixed" if self.step_control is None else {"adaptive": asdict(self.step_control)},
+            "step_control_chosen": self.step_control_chosen,
             "initial_speed": self.initial_speed, "drive": self.drive, "steering": self.steering,
             "chassis": self.chassis_overrides, "wheels": self.wheel_overrides, "soil": self.soil_overrides,
             "wheel": {str(k): v for k, v in self.per_wheel.items()}, "units": self.units,
@@ -465,10 +467,13 @@ def _port_map(table: Table) -> dict[str, Any]:
 ADAPTIVE_KEYS = ("tolerance", "min_step", "max_step", "reject")
 
 
-def _step_control(run: Table, duration: float, step: float, kind: str | None, tolerance: float | None) -> AdaptiveSteps | None:
-    """``[run] step_control`` and its settings (None: fixed steps); ``kind`` and ``tolerance`` override the file's."""
-    written = run.string("step_control", "fixed", choices=("adaptive", "fixed"))
-    kind = kind or written
+def _step_control(run: Table, duration: float, step: float, kind: str | None, tolerance: float | None) -> tuple[AdaptiveSteps | None, bool]:
+    """``[run] step_control`` and its settings (None: fixed steps), and whether the scenario's kind is to choose
+    (nothing said: :func:`settle_step_control`); ``kind`` and ``tolerance`` override the file's."""
+    written = run.string("step_control", None, choices=("adaptive", "fixed"))
+    if written is None and kind is None and tolerance is None and not any(run.has(k) for k in ADAPTIVE_KEYS):
+        return STEP_CONTROL, True
+    kind = kind or written or "adaptive"  # adaptive settings given: adaptive steps
     if kind == "fixed":
         if tolerance is not None:
             raise ScenarioError(run.file, "--tolerance", "applies to adaptive steps only; this run has fixed steps")
@@ -476,7 +481,7 @@ def _step_control(run: Table, duration: float, step: float, kind: str | None, to
             if written == "fixed" and run.has(key):
                 raise run.error(key, "applies to step_control = 'adaptive' only; this run has fixed steps")
             run.raw(key)  # given for adaptive steps, which the command line turned off
-        return None
+        return None, False
     if tolerance is None:
         tolerance = run.number("tolerance", STEP_CONTROL.tolerance, positive=True)
     elif not (math.isfinite(tolerance) and tolerance > 0.0):
@@ -490,7 +495,34 @@ def _step_control(run: Table, duration: float, step: float, kind: str | None, to
         raise run.error("step", f"expected the first step between min_step ({min_step} s) and max_step ({max_step} s), got {step}")
     if not _whole_steps(duration, min_step):
         raise run.error("min_step", f"expected the duration ({duration} s) to be a whole number of min_step, got {min_step}")
-    return replace(STEP_CONTROL, tolerance=tolerance, min_step=min_step, max_step=max_step, reject=reject)
+    return replace(STEP_CONTROL, tolerance=tolerance, min_step=min_step, max_step=max_step, reject=reject), False
+
+
+def adaptive_validated(scenario: Scenario) -> bool:
+    """Whether adaptive steps were validated for runs like ``scenario``: the thesis maneuvers' kind
+    (benchmarks/step_size_table.py) — level ground, an open-loop driver, the default units with the
+    thesis soil model and the steady slip model, no suspension controller. Elsewhere the slow tests
+    found them outside the tolerances (docs/engine.md)."""
+    wheels = [scenario.wheel_overrides, *scenario.per_wheel.values()]
+    return (scenario.terrain is None and scenario.speed is None and scenario.yaw_rate is None and scenario.path is None
+            and scenario.suspension is None and not scenario.units and scenario.steering not in TORQUE_STEERED
+            and not any(w.get("transient_slip") for w in wheels) and all(w.get("soil_model", "thesis") == "thesis" for w in wheels))
+
+
+def settle_step_control(scenario: Scenario) -> Scenario:
+    """Where the file left the step control to the scenario's kind: adaptive steps where they were
+    validated (:func:`adaptive_validated`) and fit the run, fixed steps elsewhere; then the checkpoint
+    interval checked against the grid of the steps chosen."""
+    control = scenario.step_control
+    if scenario.step_control_chosen and control is not None:
+        fits = control.min_step <= scenario.step_size <= control.max_step and _whole_steps(scenario.duration, control.min_step)
+        if not (fits and adaptive_validated(scenario)):
+            scenario = replace(scenario, step_control=None)
+    interval = scenario.checkpoint_interval
+    grid, what = (scenario.step_size, "step") if scenario.step_control is None else (scenario.step_control.min_step, "min_step")
+    if interval is not None and not _whole_steps(interval, grid):
+        raise ScenarioError(scenario.file, "run.checkpoint_interval", f"expected a multiple of the {what} ({grid} s), got {interval}")
+    return scenario
 
 
 def _whole_steps(interval: float, step: float) -> bool:
@@ -534,6 +566,8 @@ def load_scenario(path: str | Path, *, n_wheels: int | None = None, step_size: f
     per_wheel = {ref: {**values, **changes} for ref, values in scenario.per_wheel.items()}
     scenario = replace(scenario, wheel_overrides={**scenario.wheel_overrides, **changes}, per_wheel=per_wheel)
     scenario.rover()  # a combination the wheels refuse (Wong-Reece with transient slip) fails here, naming the file
+    if scenario.step_control_chosen:
+        scenario = settle_step_control(replace(scenario, step_control=STEP_CONTROL))
     return scenario
 
 
@@ -599,12 +633,8 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     output_interval = run.number("output_interval", None, positive=True)
     coupling = run.string("coupling", "gauss-seidel", choices=COUPLINGS)
     extrapolation = run.string("extrapolation", "linear", choices=EXTRAPOLATIONS)
-    step_control = _step_control(run, duration, step, step_control, tolerance)
-    grid = step if step_control is None else step_control.min_step
+    step_control, chosen = _step_control(run, duration, step, step_control, tolerance)
     checkpoint_interval = run.number("checkpoint_interval", None, positive=True)
-    if checkpoint_interval is not None and not _whole_steps(checkpoint_interval, grid):
-        raise run.error("checkpoint_interval", f"expected a multiple of the {'step' if step_control is None else 'min_step'} ({grid} s), "
-                                               f"got {checkpoint_interval}")
     run.done()
 
     inputs = top.table("inputs")
@@ -698,10 +728,12 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     record_table.done()
     top.done()
 
-    return Scenario(
+    scenario = Scenario(
         file, name, description, kind, wheels, duration, step, output_interval, coupling, extrapolation, initial_speed, drive,
         steering, chassis, wheel_all, soil, per_wheel, units, torque, torque_unit, steer, tuple(events), record,
         record_format=record_format, terrain=terrain, terrain_summary=terrain_summary, speed=speed, driver=driver,
         yaw_rate=yaw_rate, path=None if followed is None else followed[0], lookahead=DEFAULT_LOOKAHEAD if followed is None else followed[1],
         suspension=suspension, seats=seats, ride_start=ride_start, checkpoint_interval=checkpoint_interval, step_control=step_control,
+        step_control_chosen=chosen,
     )
+    return settle_step_control(scenario)
