@@ -122,7 +122,8 @@ def test_hill_start_begins_without_rolling_back(fmu_dir, tmp_path):
 @pytest.mark.parametrize("n", [6, 8])
 @pytest.mark.parametrize("name", ["accel_coast_6w", "front_steer", "double_steer", "motor_loss"])
 def test_thesis_maneuvers_with_the_transient_model(name, n, fmu_dir, tmp_path):
-    _, steady = _run(name, tmp_path / "steady", fmu_dir, slip_model="steady", n_wheels=n)
+    # both models on the same fixed steps (the steady one would run adaptive steps by default)
+    _, steady = _run(name, tmp_path / "steady", fmu_dir, slip_model="steady", n_wheels=n, step_control=None)
     _, transient = _run(name, tmp_path / "transient", fmu_dir, n_wheels=n)
     scenario = load_scenario(SCENARIOS / f"{name}.toml", slip_model="transient", n_wheels=n)
     reference = run_scenario(scenario, tmp_path / "reference", reference=True, progress=False, figures=False, log=lambda *a: None)
