@@ -238,7 +238,8 @@ class CouplingAlgorithm:
         self.extrapolates = bool(np.any(self.gains != 0.0))
         self.discrete_positions = np.array(sorted(discrete), dtype=np.intp)
         by_position = sorted(self.u_pos, key=self.u_pos.get)
-        self.continuous_positions = np.array([k for k in range(n_u) if k not in set(discrete)], dtype=np.intp)
+        held_exactly = set(discrete)
+        self.continuous_positions = np.array([k for k in range(n_u) if k not in held_exactly], dtype=np.intp)
         self.continuous_names = [by_position[k] for k in self.continuous_positions]
         self._defect = np.zeros(len(self.continuous_positions))
 

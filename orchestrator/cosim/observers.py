@@ -139,6 +139,12 @@ def writer_for(path: str | Path, names: Sequence[str], resume_at: int | None = N
     return WRITERS[suffix](path, names)
 
 
+def on_grid(t: float, origin: float, interval: float) -> bool:
+    """Whether ``t`` is a multiple of ``interval`` [s] from ``origin`` (to 1e-9 of the interval)."""
+    x = (t - origin) / interval
+    return abs(x - round(x)) < 1e-9
+
+
 class Recorder:
     """Records the execution's signals at every multiple of ``interval`` [s] from ``start_time``
     (every exchange when None), in memory and/or streamed to ``path`` (.csv or .parquet), and
@@ -201,8 +207,7 @@ class Recorder:
         return self._wanted[1]
 
     def _on_grid(self, t: float) -> bool:
-        x = (t - self.start_time) / self.interval
-        return abs(x - round(x)) < 1e-9
+        return on_grid(t, self.start_time, self.interval)
 
     def observe(self, execution, t: float) -> None:
         if self.variable_steps:

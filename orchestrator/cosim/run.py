@@ -24,7 +24,7 @@ from pathlib import Path
 from ..fmi import FmuCallError, FmuFile
 from .checkpoints import CheckpointError, write_checkpoint
 from .execution import Execution, Manipulator
-from .observers import Progress, Recorder, SignalError, SignalGuard
+from .observers import Progress, Recorder, SignalError, SignalGuard, on_grid
 from .results import RunResult
 from .stepping import AdaptiveSteps, StepController
 from .system import ConfigurationError, System
@@ -210,7 +210,7 @@ def simulate(
                 controller.step()
                 if on_step is not None:
                     on_step(execution.time)
-                if every_checkpoint is not None and not controller.done() and _on_multiple(execution.time, start_time, every_checkpoint):
+                if every_checkpoint is not None and not controller.done() and on_grid(execution.time, start_time, every_checkpoint):
                     write(stepper=controller.state())
         else:
             for _ in range(n_steps - execution.steps):
@@ -252,11 +252,6 @@ def _step_metadata(execution: Execution, controller: StepController | None, step
 def _next_multiple(origin: float, interval: float) -> Callable[[float], float]:
     """The next multiple of ``interval`` after ``origin`` past a time (checkpoint times, as breakpoints)."""
     return lambda t: origin + (math.floor((t - origin) / interval + 1e-9) + 1) * interval
-
-
-def _on_multiple(t: float, origin: float, interval: float) -> bool:
-    x = (t - origin) / interval
-    return abs(x - round(x)) < 1e-9
 
 
 def _checkpoint_steps(interval: float | None, path: str | Path | None, step_size: float, output_path: str | Path | None) -> int | None:
