@@ -236,13 +236,128 @@ def sideslip(x: ChassisState) -> float:
     return math.atan2(x.vy, x.vx) if (x.vx or x.vy) else 0.0
 
 
-def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float, grade_pitch: float = 0.0, grade_roll: float = 0.0) -> ChassisState:
-    """Classical Runge-Kutta step of ``h`` [s] with the wheel forces and the grades held constant."""
-    if h <= 0.0:
-        return x
-    k1 = derivative(p, x, loads, grade_pitch, grade_roll)
-    k2 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k1)]), loads, grade_pitch, grade_roll)
-    k3 = derivative(p, ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k2)]), loads, grade_pitch, grade_roll)
-    k4 = derivative(p, ChassisState(*[a + h * b for a, b in zip(x, k3)]), loads, grade_pitch, grade_roll)
+class HubDamping(NamedTuple):
+    """The wheels' forces as a linear law of the planar velocities q = (v_x, v_y, r) over a step:
+    (F_X, F_Y, M_z) = the resultants set + C q - b, from each wheel's F + D (v_hub - v*)."""
+
+    C: tuple[tuple[float, float, float], ...]  # rows F_X, F_Y, M_z; columns v_x, v_y, r
+    b: tuple[float, float, float]
+
+
+def hub_damping(positions: Sequence[tuple[float, float]], force_velocity: Sequence[tuple[float, float]],
+                sensitivity: Sequence[tuple[float, float, float, float]]) -> HubDamping | None:
+    """The law of wheels at ``positions`` whose forces were evaluated at the hub velocities
+    ``force_velocity`` (v*_x, v*_y) [m/s] and change with it by ``sensitivity``
+    (dFx/dvx, dFx/dvy, dFy/dvx, dFy/dvy) [N s/m]; None when every sensitivity is 0.
+    A hub moves at (v_x - y r, v_y + x r) (:func:`hub_kinematics`), so wheel i adds K_i^T D_i K_i
+    to C with K_i = [[1, 0, -y_i], [0, 1, x_i]], and K_i^T D_i v*_i to b."""
+    c = [[0.0] * 3 for _ in range(3)]
+    b = [0.0] * 3
+    active = False
+    for (x, y), (vx, vy), (dxx, dxy, dyx, dyy) in zip(positions, force_velocity, sensitivity):
+        if not (dxx or dxy or dyx or dyy):
+            continue
+        active = True
+        rows = ((dxx, dxy, x * dxy - y * dxx), (dyx, dyy, x * dyy - y * dyx))  # D K
+        for k in range(3):
+            c[0][k] += rows[0][k]
+            c[1][k] += rows[1][k]
+            c[2][k] += x * rows[1][k] - y * rows[0][k]
+        fx = dxx * vx + dxy * vy
+        fy = dyx * vx + dyy * vy
+        b[0] += fx
+        b[1] += fy
+        b[2] += x * fy - y * fx
+    if not active:
+        return None
+    return HubDamping(tuple(tuple(row) for row in c), tuple(b))
+
+
+def _with_law(loads: WheelLoads, law: HubDamping, x: ChassisState) -> WheelLoads:
+    q = (x.vx, x.vy, x.yaw_rate)
+    extra = [sum(ck * qk for ck, qk in zip(row, q)) - bk for row, bk in zip(law.C, law.b)]
+    return loads._replace(Fx=loads.Fx + extra[0], Fy=loads.Fy + extra[1], yaw_moment=loads.yaw_moment + extra[2])
+
+
+_Q = (4, 5, 3)  # v_x, v_y, r in ChassisState
+_EXPLICIT_LIMIT = 0.5  # below this ||h C/M||, the law is integrated by classical Runge-Kutta as it stands
+
+
+def _matmul(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
+    return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+
+def _expm(a: list[list[float]]) -> list[list[float]]:
+    """exp(a) of a 3x3 matrix: Taylor series of degree 12 after scaling to a norm <= 1/2, then squaring."""
+    norm = max(sum(abs(v) for v in row) for row in a)
+    squarings = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
+    scale = 0.5**squarings
+    a = [[v * scale for v in row] for row in a]
+    result = [[float(i == j) for j in range(3)] for i in range(3)]
+    term = result
+    for k in range(1, 13):
+        term = [[v / k for v in row] for row in _matmul(term, a)]
+        result = [[r + t for r, t in zip(rr, tr)] for rr, tr in zip(result, term)]
+    for _ in range(squarings):
+        result = _matmul(result, result)
+    return result
+
+
+def _on_q(e: list[list[float]], y: Sequence[float]) -> list[float]:
+    """y with its (v_x, v_y, r) components multiplied by ``e``."""
+    out = list(y)
+    q = [y[i] for i in _Q]
+    for row, i in zip(e, _Q):
+        out[i] = row[0] * q[0] + row[1] * q[1] + row[2] * q[2]
+    return out
+
+
+def _runge_kutta(rate, x: ChassisState, h: float) -> ChassisState:
+    k1 = rate(x)
+    k2 = rate(ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k1)]))
+    k3 = rate(ChassisState(*[a + 0.5 * h * b for a, b in zip(x, k2)]))
+    k4 = rate(ChassisState(*[a + h * b for a, b in zip(x, k3)]))
     sixth = h / 6.0
     return ChassisState(*[a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)])
+
+
+def _lawson(rate, x: ChassisState, h: float, stiff: list[list[float]]) -> ChassisState:
+    """Lawson's integrating-factor Runge-Kutta step: y' = L y + N(y) with L the law's (stiff) linear
+    part on (v_x, v_y, r) taken exactly, N = rate - L y by the classical scheme."""
+    half = _expm([[v * 0.5 * h for v in row] for row in stiff])
+    full = _matmul(half, half)
+
+    def rest(y: Sequence[float]) -> list[float]:
+        d = list(rate(ChassisState(*y)))
+        for row, i in zip(stiff, _Q):
+            d[i] -= row[0] * y[4] + row[1] * y[5] + row[2] * y[3]
+        return d
+
+    n1 = rest(x)
+    n2 = rest(_on_q(half, [a + 0.5 * h * b for a, b in zip(x, n1)]))
+    n3 = rest([a + 0.5 * h * b for a, b in zip(_on_q(half, x), n2)])
+    n4 = rest([a + h * b for a, b in zip(_on_q(full, x), _on_q(half, n3))])
+    mid = _on_q(half, [b2 + b3 for b2, b3 in zip(n2, n3)])
+    sixth = h / 6.0
+    return ChassisState(*[a + sixth * (b1 + 2.0 * bm + b4) for a, b1, bm, b4 in zip(_on_q(full, x), _on_q(full, n1), mid, n4)])
+
+
+def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float, grade_pitch: float = 0.0, grade_roll: float = 0.0,
+            law: HubDamping | None = None) -> ChassisState:
+    """The state after a step of ``h`` [s] with the wheel forces and the grades held constant, or
+    following ``law`` (:func:`hub_damping`) in the planar velocities. Classical Runge-Kutta;
+    where the law's damping is stiff on this step (||h C/M|| > 1/2: a rover creeping below v_eps),
+    Lawson's integrating-factor form of it, exact in the law's linear part."""
+    if h <= 0.0:
+        return x
+    if law is None:
+        return _runge_kutta(lambda y: derivative(p, y, loads, grade_pitch, grade_roll), x, h)
+
+    def rate(y: ChassisState) -> tuple[float, ...]:
+        return derivative(p, y, _with_law(loads, law, y), grade_pitch, grade_roll)
+
+    m = p.planar_mass
+    stiff = [[v / m for v in law.C[0]], [v / m for v in law.C[1]], [v / p.I_zz for v in law.C[2]]]
+    if h * max(sum(abs(v) for v in row) for row in stiff) <= _EXPLICIT_LIMIT:
+        return _runge_kutta(rate, x, h)
+    return _lawson(rate, x, h, stiff)

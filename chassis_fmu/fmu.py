@@ -21,13 +21,28 @@ from .dynamics import (
     accelerations,
     advance,
     body_acceleration,
+    hub_damping,
     hub_kinematics,
     point_acceleration,
     sideslip,
     wheel_loads,
     wheel_positions,
 )
-from .ports import DEFAULTS, FORCE_NAMES, GRADE_INPUTS, HUB_OUTPUTS, INITIAL_STATE, MAX_WHEELS, PARAMETER_NAMES, PORTS, SEAT_AXES
+from .ports import (
+    DEFAULTS,
+    FORCE_NAMES,
+    GRADE_INPUTS,
+    HUB_OUTPUTS,
+    INITIAL_STATE,
+    LAW_INPUTS,
+    LAW_NAMES,
+    MAX_WHEELS,
+    PARAMETER_NAMES,
+    PORTS,
+    SEAT_AXES,
+)
+
+_LAW_SIZE = len(LAW_INPUTS)
 
 
 class Chassis(PortSlave):
@@ -39,6 +54,7 @@ class Chassis(PortSlave):
     def __init__(self, **kwargs: Any) -> None:
         self._values: dict[str, float] = {p.name: p.start for p in PORTS if p.causality == "parameter"}
         self._forces = [0.0] * (3 * MAX_WHEELS)
+        self._law = [0.0] * (_LAW_SIZE * MAX_WHEELS)  # per wheel: force_vx, force_vy, dFx_dvx, dFx_dvy, dFy_dvx, dFy_dvy
         self._grades = [0.0, 0.0]  # grade_pitch, grade_roll [rad]
         self._params: ChassisParams | None = None
         self._positions: list[tuple[float, float]] = []
@@ -53,6 +69,9 @@ class Chassis(PortSlave):
         if name in GRADE_INPUTS:
             index = tuple(GRADE_INPUTS).index(name)
             return lambda: self._grades[index]
+        if name in LAW_NAMES:
+            index = LAW_NAMES.index(name)
+            return lambda: self._law[index]
         if port.causality == "input":
             index = FORCE_NAMES.index(name)
             return lambda: self._forces[index]
@@ -87,6 +106,13 @@ class Chassis(PortSlave):
                 self._acceleration = None
 
             return set_grade
+        if name in LAW_NAMES:
+            index = LAW_NAMES.index(name)
+
+            def set_law(value: float) -> None:
+                self._law[index] = value
+
+            return set_law
         if port.causality == "input":
             index = FORCE_NAMES.index(name)
 
@@ -158,18 +184,26 @@ class Chassis(PortSlave):
         self._hubs = None
         self._acceleration = None
 
+    def _hub_damping(self):
+        n = self.params.n_wheels
+        law = self._law
+        rows = [law[_LAW_SIZE * i: _LAW_SIZE * (i + 1)] for i in range(n)]
+        return hub_damping(self._positions, [r[:2] for r in rows], [r[2:] for r in rows])
+
     def step(self, current_time: float, step_size: float) -> bool:
-        self._state = advance(self.params, self._current_state(), self._loads(), step_size, *self._grades)
+        self._state = advance(self.params, self._current_state(), self._loads(), step_size, *self._grades, law=self._hub_damping())
         self._hubs = None
         self._acceleration = None
         return True
 
     def internal_state(self) -> dict[str, Any]:
-        return {"state": None if self._state is None else list(self._state), "forces": list(self._forces), "grades": list(self._grades)}
+        return {"state": None if self._state is None else list(self._state), "forces": list(self._forces), "grades": list(self._grades),
+                "law": list(self._law)}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else ChassisState(*values["state"])
         self._forces = list(values["forces"])
         self._grades = list(values["grades"])
+        self._law = list(values["law"])
         self._hubs = None
         self._acceleration = None

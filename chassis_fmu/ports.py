@@ -32,6 +32,16 @@ _FORCE_INPUTS = {
     "Fy": ("N", "lateral force on the chassis, body frame"),
     "Fz": ("N", "suspension force on the chassis, up positive"),
 }
+# Optional: the wheel forces' linear law over a step, F + D (v_hub - v*) (wheel_fmu.unit.hub_sensitivity);
+# unconnected (all 0) the forces are held as set.
+LAW_INPUTS = {
+    "force_vx": ("m/s", "hub longitudinal velocity, body frame, that Fx and Fy were evaluated at"),
+    "force_vy": ("m/s", "hub lateral velocity, body frame, that Fx and Fy were evaluated at"),
+    "dFx_dvx": ("N.s/m", "dFx/dvx of the wheel over the step"),
+    "dFx_dvy": ("N.s/m", "dFx/dvy of the wheel over the step"),
+    "dFy_dvx": ("N.s/m", "dFy/dvx of the wheel over the step"),
+    "dFy_dvy": ("N.s/m", "dFy/dvy of the wheel over the step"),
+}
 _STATE_OUTPUTS = {
     "X": ("m", "CoG position along the inertial X axis"),
     "Y": ("m", "CoG position along the inertial Y axis"),
@@ -68,6 +78,7 @@ PARAMETER_NAMES = tuple(_PARAMETERS)
 INITIAL_STATE = ("X", "Y", "yaw", "yaw_rate", "vx", "vy")
 
 FORCE_NAMES = tuple(f"wheel{i}.{f}" for i in range(1, MAX_WHEELS + 1) for f in _FORCE_INPUTS)
+LAW_NAMES = tuple(f"wheel{i}.{f}" for i in range(1, MAX_WHEELS + 1) for f in LAW_INPUTS)
 _PLANAR_FORCES = tuple(name for name in FORCE_NAMES if not name.endswith(".Fz"))
 _ALL_FORCES = (*FORCE_NAMES, *GRADE_INPUTS)
 
@@ -78,6 +89,11 @@ PORTS: list[Port] = [
         for f, (unit, desc) in _FORCE_INPUTS.items()
     ),
     *(Port(name, "input", unit, desc, 0.0) for name, (unit, desc) in GRADE_INPUTS.items()),
+    *(
+        Port(f"wheel{i}.{f}", "input", unit, f"Wheel {i} {desc} (optional)", 0.0)
+        for i in range(1, MAX_WHEELS + 1)
+        for f, (unit, desc) in LAW_INPUTS.items()
+    ),
     *(
         Port(f"wheel{i}.{h}", "output", unit, f"Wheel {i} hub {desc}")
         for i in range(1, MAX_WHEELS + 1)

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -95,7 +97,9 @@ def test_a_c_wheel_unit_with_other_names_replaces_a_default_unit(fmu_dir, tmp_pa
     system, inputs = _front_steer(fmu_dir)
     wheels = list(system.wheels)
     wheels[2] = UnitSpec(fmu=c_fmu, port_map=PORT_MAP)  # steering in degrees and forces in kN: converted by their units
-    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir)
+    # the C wheel offers no force law: compared with the default units without it, exactly
+    system = replace(system, force_law=False)
+    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir, force_law=False)
     a = run_cosimulation(system, inputs, stop_time=12.0, step_size=0.005)
     b = run_cosimulation(swapped, inputs, stop_time=12.0, step_size=0.005)
     assert b.metadata["fmus"]["wheel3"]["path"].endswith("CWheel.fmu")
@@ -110,7 +114,8 @@ def test_an_fmi3_wheel_unit_replaces_a_default_unit(fmu_dir, tmp_path):
     system, inputs = _front_steer(fmu_dir)
     wheels = list(system.wheels)
     wheels[2] = UnitSpec(fmu=fmu3, port_map=FMI3_PORT_MAP)
-    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir)
+    system = replace(system, force_law=False)
+    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir, force_law=False)
     a = run_cosimulation(system, inputs, stop_time=5.0, step_size=0.005)
     b = run_cosimulation(swapped, inputs, stop_time=5.0, step_size=0.005)
     assert b.metadata["fmus"]["wheel3"]["path"].endswith("Fmi3Wheel.fmu")

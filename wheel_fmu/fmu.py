@@ -5,10 +5,18 @@ implicit step in ``do_step``, outputs computed from the state and the inputs
 set last (the forces have direct feedthrough from the hub velocity, the
 suspension force from the hub position).
 
-The hub velocity ramps over each step through the value set for it, with the
-slope of the values set for this step and the one before
-(:func:`~wheel_fmu.unit.hub_acceleration`; docs/engine.md has the errors with
-and without).
+The unit predicts its hub velocity over a step itself, from the values set at
+this communication point and the one before (:func:`~wheel_fmu.unit.hub_velocity_path`:
+linear, ramped; held where the rover creeps), so a master should hold it;
+with ``hub_velocity_held = 0`` it takes the value set as the master's mean
+over the step and ramps through it (:func:`~wheel_fmu.unit.hub_acceleration`).
+docs/engine.md has the errors with and without the ramp.
+
+Besides the forces the unit offers their sensitivity to the hub velocity
+(``dFx_dvx`` ... [N s/m], :func:`~wheel_fmu.unit.hub_sensitivity`, computed
+once per step at its end) and the hub velocity they were evaluated at
+(``force_vx``, ``force_vy``): a chassis that applies F + D (v - v*) within its
+step keeps the coupling stable where the slip is regularised (docs/engine.md).
 """
 
 from __future__ import annotations
@@ -19,15 +27,19 @@ from typing import Any
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .ports import PORTS, ground_soil, params_from_values
+from .ports import FORCE_VELOCITY_NAMES, PORTS, ground_soil, params_from_values
 from .unit import (
     INPUT_NAMES,
     OUTPUT_NAMES,
+    SENSITIVITY_NAMES,
+    HubSensitivity,
     WheelInputs,
     WheelState,
     WheelUnitParams,
     advance,
     hub_acceleration,
+    hub_sensitivity,
+    hub_velocity_path,
     initial_state,
     normal_gravity,
     outputs,
@@ -45,7 +57,7 @@ class WheelSuspension(PortSlave):
 
     description = "Wheel-suspension unit of a lunar rover: 2-DOF quarter car, wheel spin, Bekker/Janosi-Hanamoto soil (SPEC §3)"
     ports = PORTS
-    vector_outputs = OUTPUT_NAMES
+    vector_outputs = (*OUTPUT_NAMES, *FORCE_VELOCITY_NAMES, *SENSITIVITY_NAMES)
 
     def __init__(self, **kwargs: Any) -> None:
         self._values = {p.name: p.start for p in PORTS if p.causality != "output"}
@@ -57,13 +69,14 @@ class WheelSuspension(PortSlave):
         self._substep = 0.0
         self._patch = None  # the contact at the end of the last step, a cache
         self._out = None
-        self._history = None  # ((hub_vx, hub_vy) held over the step before [m/s], its length [s])
+        self._history = None  # ((hub_vx, hub_vy) set at the start of the step before [m/s], its length [s])
+        self._sensitivity = None  # HubSensitivity at the end of the last step (None: at the inputs set last)
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
         if port.causality == "output":
-            index = OUTPUT_NAMES.index(port.name)
-            return lambda: self._outputs()[index]
+            index = self.vector_outputs.index(port.name)
+            return lambda: self.output_values()[index]
         name = port.name
         if name == "ground_gravity":
             return lambda: normal_gravity(self.params, WheelInputs(*self._inputs))
@@ -117,7 +130,10 @@ class WheelSuspension(PortSlave):
         return self._state if self._state is not None else initial_state(self.params, self._values["omega0"])
 
     def output_values(self):
-        return self._outputs()
+        if self._sensitivity is None:
+            self._sensitivity = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), 0.0, self._patch,
+                                                self._outputs())
+        return (*self._outputs(), self._inputs[_HUB_VX], self._inputs[_HUB_VY], *self._sensitivity)
 
     def _outputs(self):
         if self._out is None:
@@ -130,26 +146,33 @@ class WheelSuspension(PortSlave):
 
     def step(self, current_time: float, step_size: float) -> bool:
         inputs = WheelInputs(*self._inputs)
-        held = (inputs.hub_vx, inputs.hub_vy)
-        acceleration = hub_acceleration(self.params, held, self._history, step_size)
+        now = (inputs.hub_vx, inputs.hub_vy)
+        if self._values["hub_velocity_held"]:
+            mean, acceleration = hub_velocity_path(self.params, now, self._history, step_size)
+        else:
+            mean, acceleration = now, hub_acceleration(self.params, now, self._history, step_size)
         self._state, self._substep, self._patch = advance(
-            self.params, self._current_state(), inputs, step_size, self._substep, self._patch, acceleration
+            self.params, self._current_state(), inputs._replace(hub_vx=mean[0], hub_vy=mean[1]), step_size, self._substep,
+            self._patch, acceleration
         )
-        self._history = (held, step_size)
+        self._history = (now, step_size)
         # the outputs after the step are those at its end, where the ramp has taken the hub velocity
-        self._inputs[_HUB_VX] = held[0] + 0.5 * step_size * acceleration[0]
-        self._inputs[_HUB_VY] = held[1] + 0.5 * step_size * acceleration[1]
+        self._inputs[_HUB_VX] = mean[0] + 0.5 * step_size * acceleration[0]
+        self._inputs[_HUB_VY] = mean[1] + 0.5 * step_size * acceleration[1]
         self._out = None
+        self._sensitivity = hub_sensitivity(self.params, self._state, WheelInputs(*self._inputs), step_size, self._patch, self._outputs())
         return True
 
     def internal_state(self) -> dict[str, Any]:
         return {"state": None if self._state is None else list(self._state), "substep": self._substep,
-                "history": self._history, "inputs": list(self._inputs)}
+                "history": self._history, "inputs": list(self._inputs),
+                "sensitivity": None if self._sensitivity is None else list(self._sensitivity)}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else WheelState(*values["state"])
         self._substep = values["substep"]
         self._history = None if values["history"] is None else (tuple(values["history"][0]), values["history"][1])
         self._inputs = list(values["inputs"])
+        self._sensitivity = None if values["sensitivity"] is None else HubSensitivity(*values["sensitivity"])
         self._patch = None
         self._out = None

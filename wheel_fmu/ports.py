@@ -13,7 +13,7 @@ from fmu_common.ports import Port
 from fmu_common.soil_ports import SOIL_FIELDS
 
 from .soil import Soil
-from .unit import INPUT_NAMES, OUTPUT_NAMES, SOIL_MODELS, WheelUnitParams, wheel_unit_defaults
+from .unit import INPUT_NAMES, OUTPUT_NAMES, SENSITIVITY_NAMES, SOIL_MODELS, WheelUnitParams, wheel_unit_defaults
 from .wong_reece import WongReece
 
 _DEFAULTS = wheel_unit_defaults(6)
@@ -64,6 +64,17 @@ _OUTPUTS = [
     Port("vz_unsprung", "output", "m/s", "Unsprung mass vertical velocity, up positive"),
 ]
 
+# The forces' linear law over a step, F + D (v - v*), for a chassis that treats the wheel's damping
+# of the hub motion implicitly (wheel_fmu.unit.hub_sensitivity); optional in the contract.
+FORCE_VELOCITY_NAMES = ("force_vx", "force_vy")
+LAW_OUTPUTS = [
+    Port("force_vx", "output", "m/s", "Hub longitudinal velocity, body frame, that Fx and Fy are evaluated at", depends_on=("hub_vx",)),
+    Port("force_vy", "output", "m/s", "Hub lateral velocity, body frame, that Fx and Fy are evaluated at", depends_on=("hub_vy",)),
+    *(Port(name, "output", "N.s/m", f"d{name[1:3]}/d{name[-2:]}: sensitivity of the force on the chassis to the hub velocity over"
+           " the last step, the spin's relaxation included (body frame)")
+      for name in SENSITIVITY_NAMES),
+]
+
 _UNIT_PARAMETERS = {
     "unsprung_mass": ("kg", "Unsprung mass m_u"),
     "wheel_radius": ("m", "Wheel radius r"),
@@ -94,13 +105,16 @@ _PARAMETERS = [
          0, variability="fixed", type="Integer"),
     Port("transient_slip", "parameter", "1", "Slip model: 0 steady (SPEC §3), 1 transient, shear displacements as states (SPEC §11)",
          0, variability="fixed", type="Integer"),
+    Port("hub_velocity_held", "parameter", "1",
+         "1: the master holds hub_vx, hub_vy between communication points and the unit predicts them over a step itself"
+         " (held where the rover creeps); 0: the master sets its predicted mean over the step", 1, variability="fixed", type="Integer"),
     Port("soil_model", "parameter", "1", "Wheel-soil model: 0 the thesis' (SPEC §3), 1 Wong-Reece with slip sinkage (SPEC §10; steady slip only)",
          0, variability="fixed", type="Integer"),
     *(Port(f"wong_reece.{name}", "parameter", "1", desc, getattr(WongReece(), name), variability="fixed")
       for name, desc in _WONG_REECE_PARAMETERS.items()),
 ]
 
-PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *_PARAMETERS]
+PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *LAW_OUTPUTS, *_PARAMETERS]
 
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
 assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip", "soil_model", "wong_reece"}

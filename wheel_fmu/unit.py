@@ -372,6 +372,66 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     )
 
 
+class HubSensitivity(NamedTuple):
+    """How the body-frame forces on the chassis follow the hub velocity over a step [N s/m]."""
+
+    dFx_dvx: float
+    dFx_dvy: float
+    dFy_dvx: float
+    dFy_dvy: float
+
+
+SENSITIVITY_NAMES: tuple[str, ...] = HubSensitivity._fields
+_NO_SENSITIVITY = HubSensitivity(0.0, 0.0, 0.0, 0.0)
+_PERTURBATION = 1e-7  # of the speed scale max(|v|, |r w|, v_eps), for the forward differences
+
+
+def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, patch: Contact | None = None,
+                    out: WheelOutputs | None = None) -> HubSensitivity:
+    """d(Fx, Fy)/d(hub_vx, hub_vy) of the unit at ``x`` under ``u``, averaged over a step ``h`` [s].
+
+    A chassis that applies F + D (v - v*) within its step, v* the hub velocity
+    the forces were evaluated at, treats the wheel's damping of the hub motion
+    implicitly. Below v_eps that damping is the stiffest coupling of the rover
+    (~1e6 N s/m per wheel: §3's regularised slip ratio and slip angle), and
+    held forces then make the co-simulation oscillate from step to step unless
+    the step is below ~1 ms.
+
+    With the steady slip models the spin follows a change of the hub velocity,
+    J dw/dt = T - r F_x,gross(w, v), at the rate k = r dF_x,gross/dw / J: from
+    the force change at a fixed spin it relaxes towards the one at the shifted
+    spin equilibrium, and over a step the mean is 1 - (1 - e^-kh)/(kh) of the
+    way (at rest k ~ 3e4 1/s: nearly all of it; rolling at 10 km/h ~60 1/s).
+    The transient model's forces follow the shear states, so only their
+    direct dependence on the hub velocity counts. Forward differences of
+    :func:`outputs`; ``out`` is ``outputs(p, x, u, patch)`` when at hand.
+    """
+    if out is None:
+        out = outputs(p, x, u, patch)
+    if out.wheel_load <= 0.0:
+        return _NO_SENSITIVITY
+    scale = _PERTURBATION * max(abs(u.hub_vx), abs(u.hub_vy), abs(p.wheel_radius * x.omega), p.v_eps)
+    at_vx = outputs(p, x, u._replace(hub_vx=u.hub_vx + scale), patch)
+    at_vy = outputs(p, x, u._replace(hub_vy=u.hub_vy + scale), patch)
+    d = [(at_vx.Fx - out.Fx) / scale, (at_vy.Fx - out.Fx) / scale, (at_vx.Fy - out.Fy) / scale, (at_vy.Fy - out.Fy) / scale]
+    if not p.transient_slip:
+        spin = scale / p.wheel_radius
+        at_spin = outputs(p, x._replace(omega=x.omega + spin), u, patch)
+        gross_spin = (at_spin.Fx_gross - out.Fx_gross) / spin
+        rate = p.wheel_radius * gross_spin / p.spin_inertia * h
+        if rate > 1e-9:
+            share = 1.0 - (1.0 - math.exp(-rate)) / rate if rate > 1e-4 else 0.5 * rate
+            shift_vx = -(at_vx.Fx_gross - out.Fx_gross) / scale / gross_spin  # d w_eq / d v
+            shift_vy = -(at_vy.Fx_gross - out.Fx_gross) / scale / gross_spin
+            fx_spin = share * (at_spin.Fx - out.Fx) / spin
+            fy_spin = share * (at_spin.Fy - out.Fy) / spin
+            d[0] += fx_spin * shift_vx
+            d[1] += fx_spin * shift_vy
+            d[2] += fy_spin * shift_vx
+            d[3] += fy_spin * shift_vy
+    return HubSensitivity(*d)
+
+
 def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutputs | None = None) -> tuple[float, ...]:
     """Time derivative of the :func:`state_size` integrated states (SPEC §3, §11):
     (dz_u/dt, dvz_u/dt, domega/dt[, dj_x/dt, dj_y/dt]).
@@ -523,6 +583,28 @@ def hub_acceleration(p: WheelUnitParams, held: tuple[float, float], before: tupl
         return 0.0, 0.0
     span = 0.5 * (h0 + h)
     return (held[0] - vx0) / span, (held[1] - vy0) / span
+
+
+def hub_velocity_path(p: WheelUnitParams, now: tuple[float, float], before: tuple[tuple[float, float], float] | None,
+                      h: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The hub velocity over a step ``h`` [s] from its values at the communication points: (the mean
+    (v_x, v_y) [m/s], the ramp (d hub_vx/dt, d hub_vy/dt) [m/s^2]) for :func:`advance`.
+
+    ``now`` is the velocity set at the start of the step, ``before`` the one set a step
+    earlier and that step's length (None: no step before). Extrapolated linearly, as a
+    master's linear predictor would, and ramped (:func:`hub_acceleration`); where the rover
+    creeps (below ``RAMP_SPEEDS`` v_eps) held at ``now``: there the extrapolation of the
+    regularised, stiff slip feeds a step-to-step oscillation. The transient model holds
+    its extrapolated mean (see :func:`advance`).
+    """
+    if before is None:
+        return now, (0.0, 0.0)
+    (vx0, vy0), h0 = before
+    if not p.transient_slip and min(abs(now[0]), abs(vx0)) <= RAMP_SPEEDS * p.v_eps:
+        return now, (0.0, 0.0)
+    slope = ((now[0] - vx0) / h0, (now[1] - vy0) / h0)
+    mean = (now[0] + 0.5 * h * slope[0], now[1] + 0.5 * h * slope[1])
+    return mean, ((0.0, 0.0) if p.transient_slip else slope)
 
 
 # Alexander's two-stage SDIRK: L-stable, second order, stiffly accurate.

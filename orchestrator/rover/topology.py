@@ -4,7 +4,10 @@
 inputs into the engine's :class:`~orchestrator.cosim.System`:
 
 - the chassis' hub outputs ``wheel<i>.hub_*`` feed wheel i's ``hub_*``;
-- wheel i's ``Fx``, ``Fy``, ``Fz`` feed the chassis' ``wheel<i>.F*``;
+- wheel i's ``Fx``, ``Fy``, ``Fz`` feed the chassis' ``wheel<i>.F*``; where
+  both units have them, so does the forces' law over a step (``force_vx``,
+  ``force_vy``, ``dFx_dvx`` ...: F + D (v - v*), which the chassis applies),
+  and then the hub velocities are held: such a wheel predicts them itself;
 - the driver unit's ``wheel<i>.torque`` and ``wheel<i>.steer`` feed wheel
   i's ``torque`` and ``steer`` (its schedules are its ``schedule`` parameter);
   with a speed or yaw-rate hold, its ``wheel<i>.drive_torque`` feeds
@@ -34,7 +37,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, MAX_SEATS
+from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, LAW_INPUTS, MAX_SEATS
 from driver_fmu.ports import NEXT_EVENT, PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from driver_fmu.schedule import PathProgram, encode_schedules
 from fmu_common.soil_ports import SOIL_FIELDS
@@ -58,6 +61,8 @@ from .spec import (
 )
 
 FORCES = ("Fx", "Fy", "Fz")
+LAW_HOLDS = ("hub_vx", "hub_vy")
+HUB_VELOCITY_HELD = "hub_velocity_held"  # the wheel parameter saying whether the master holds LAW_HOLDS
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
@@ -184,6 +189,7 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
         wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
         wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
+        wanted += [(f"wheel{i}.{f}", "input", False) for i in range(1, n + 1) for f in LAW_INPUTS]
         others = [p.name for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
         return wanted + [(p, "output", False) for p in others if not p.startswith("seat") or int(p[4:].split(".")[0]) <= seats]
     if name == SUSPENSION:
@@ -211,8 +217,10 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
     wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
     wanted += [("damping", "input", True), ("vz_unsprung", "output", True)] if suspension else []
     wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
+    wanted += [(p, "output", False) for p in LAW_INPUTS]
     if diagnostics:
-        wanted += [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS]
+        wanted += [(p.name, "output", False) for p in contract.values()
+                   if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS and p.name not in LAW_INPUTS]
     return wanted
 
 
@@ -251,6 +259,14 @@ def _driver_parameters(spec: SystemSpec, unit_spec, fmu: FmuFile, inputs: DriveI
     return out
 
 
+def _offers_law(name: str, unit_spec, fmu: FmuFile, spec: SystemSpec, fmus: dict[str, FmuFile]) -> bool:
+    """Whether wheel ``name`` and the chassis both have every port of the forces' law."""
+    chassis = fmus.get(CHASSIS)
+    return chassis is not None and all(
+        unit_spec.mapping(p).variable in fmu.variables and spec.chassis.mapping(f"{name}.{p}").variable in chassis.variables
+        for p in LAW_INPUTS)
+
+
 def rover_system(spec: SystemSpec, inputs: DriveInputs, *, record_diagnostics: bool = True) -> RoverSystem:
     """The rover of ``spec`` driven by ``inputs`` as an engine system; raises
     :class:`ConfigurationError` listing every problem (FMUs closed again)."""
@@ -275,6 +291,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
     ports: dict[str, dict[str, Port]] = {}
     units: list[Unit] = []
     skipped: dict[str, list[str]] = {}
+    law_wheels: set[str] = set()  # the wheels that exchange the forces' law with the chassis
     for name in spec.unit_names():
         unit_spec = spec.unit(name)
         contract = contract_ports(name)
@@ -320,6 +337,12 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
                 problems.append(f"{name}: a terrain height that varies in time needs a terrain unit; give a constant")
             else:
                 parameters[unit_spec.mapping("terrain_z").variable] = terrain.values[0]
+        if name.startswith("wheel"):
+            if spec.force_law and _offers_law(name, unit_spec, fmu, spec, fmus):
+                law_wheels.add(name)
+            held = unit_spec.mapping(HUB_VELOCITY_HELD).variable
+            if held in fmu.variables:
+                parameters[held] = int(name in law_wheels)
         parameters.update(unit_spec.parameters)
         ports[name] = found
         # a driver that announces its schedules' switches lets variable steps end on them
@@ -345,11 +368,16 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
     for i in range(1, spec.n_wheels + 1):
         name = f"wheel{i}"
         wheel = ports[name]
+        # a wheel that exchanges its forces' law predicts its hub velocity over the step itself (wheel_fmu.fmu)
+        law = name in law_wheels
         for hub in HUB_OUTPUTS:
-            connections.append(_connect(CHASSIS, chassis[f"{name}.{hub}"], name, wheel[hub]))
+            predictor = "hold" if law and hub in LAW_HOLDS else None
+            connections.append(_connect(CHASSIS, chassis[f"{name}.{hub}"], name, wheel[hub], predictor=predictor))
         for force in FORCES:
             connections.append(_connect(name, wheel[force], CHASSIS, chassis[f"{name}.{force}"]))
             bounds.append(Bound(name, wheel[force].variable.name, FORCE_BOUND))
+        if law:
+            connections += [_connect(name, wheel[p], CHASSIS, chassis[f"{name}.{p}"]) for p in LAW_INPUTS]
         for s, source in zip(DRIVER_SIGNALS, driver_sources):
             connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
         if spec.terrain is not None:
@@ -357,7 +385,8 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             for g in GROUND_INPUTS + (tuple(f"ground.{f}" for f in SOIL_FIELDS) if spec.soil_map else ()):
                 connections.append(_connect(TERRAIN, terrain[f"{name}.{g}"], name, wheel[g]))
             signals += [_signal(f"{name}.{p}", TERRAIN, terrain[f"{name}.{p}"]) for p in ("terrain_z", "rim_height") if f"{name}.{p}" in terrain]
-        signals += [_signal(f"{name}.{p.contract}", name, p) for p in wheel.values() if p.variable.causality == "output"]
+        signals += [_signal(f"{name}.{p.contract}", name, p) for p in wheel.values()
+                    if p.variable.causality == "output" and p.contract not in LAW_INPUTS]
         signals += [_signal(f"{name}.{s}", name, wheel[s]) for s in DRIVER_SIGNALS]
     if spec.terrain is not None:
         terrain = ports[TERRAIN]
