@@ -238,24 +238,24 @@ def sideslip(x: ChassisState) -> float:
 
 class HubDamping(NamedTuple):
     """The wheels' forces as a linear law of the planar velocities q = (v_x, v_y, r) over a step:
-    (F_X, F_Y, M_z) = the resultants set + C q - b, from each wheel's F + D (v_hub - v*)."""
+    (F_X, F_Y, M_z) = the resultants of the forces set + C q - b, from each wheel's F0 + D v_hub."""
 
     C: tuple[tuple[float, float, float], ...]  # rows F_X, F_Y, M_z; columns v_x, v_y, r
     b: tuple[float, float, float]
 
 
-def hub_damping(positions: Sequence[tuple[float, float]], force_velocity: Sequence[tuple[float, float]],
+def hub_damping(positions: Sequence[tuple[float, float]], intercepts: Sequence[tuple[float, float]],
                 sensitivity: Sequence[tuple[float, float, float, float]]) -> HubDamping | None:
-    """The law of wheels at ``positions`` whose forces were evaluated at the hub velocities
-    ``force_velocity`` (v*_x, v*_y) [m/s] and change with it by ``sensitivity``
-    (dFx/dvx, dFx/dvy, dFy/dvx, dFy/dvy) [N s/m]; None when every sensitivity is 0.
-    A hub moves at (v_x - y r, v_y + x r) (:func:`hub_kinematics`), so wheel i adds K_i^T D_i K_i
-    to C with K_i = [[1, 0, -y_i], [0, 1, x_i]], and K_i^T D_i v*_i to b."""
+    """The law of wheels at ``positions`` whose forces are F0 + D v_hub, ``intercepts`` the
+    (F0_x, F0_y) [N] and ``sensitivity`` the (dFx/dvx, dFx/dvy, dFy/dvx, dFy/dvy) [N s/m] of D;
+    None when all are 0 (no wheel gives its law). A hub moves at (v_x - y r, v_y + x r)
+    (:func:`hub_kinematics`), so wheel i adds K_i^T D_i K_i to C with K_i = [[1, 0, -y_i], [0, 1, x_i]],
+    and -K_i^T F0_i to b."""
     c = [[0.0] * 3 for _ in range(3)]
     b = [0.0] * 3
     active = False
-    for (x, y), (vx, vy), (dxx, dxy, dyx, dyy) in zip(positions, force_velocity, sensitivity):
-        if not (dxx or dxy or dyx or dyy):
+    for (x, y), (fx, fy), (dxx, dxy, dyx, dyy) in zip(positions, intercepts, sensitivity):
+        if not (fx or fy or dxx or dxy or dyx or dyy):
             continue
         active = True
         rows = ((dxx, dxy, x * dxy - y * dxx), (dyx, dyy, x * dyy - y * dyx))  # D K
@@ -263,17 +263,18 @@ def hub_damping(positions: Sequence[tuple[float, float]], force_velocity: Sequen
             c[0][k] += rows[0][k]
             c[1][k] += rows[1][k]
             c[2][k] += x * rows[1][k] - y * rows[0][k]
-        fx = dxx * vx + dxy * vy
-        fy = dyx * vx + dyy * vy
-        b[0] += fx
-        b[1] += fy
-        b[2] += x * fy - y * fx
+        b[0] -= fx
+        b[1] -= fy
+        b[2] -= x * fy - y * fx
     if not active:
         return None
     return HubDamping(tuple(tuple(row) for row in c), tuple(b))
 
 
-def _with_law(loads: WheelLoads, law: HubDamping, x: ChassisState) -> WheelLoads:
+def with_law(loads: WheelLoads, law: HubDamping | None, x: ChassisState) -> WheelLoads:
+    """``loads`` plus the wheels' law at state ``x``."""
+    if law is None:
+        return loads
     q = (x.vx, x.vy, x.yaw_rate)
     extra = [sum(ck * qk for ck, qk in zip(row, q)) - bk for row, bk in zip(law.C, law.b)]
     return loads._replace(Fx=loads.Fx + extra[0], Fy=loads.Fy + extra[1], yaw_moment=loads.yaw_moment + extra[2])
@@ -345,7 +346,7 @@ def _lawson(rate, x: ChassisState, h: float, stiff: list[list[float]]) -> Chassi
 def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float, grade_pitch: float = 0.0, grade_roll: float = 0.0,
             law: HubDamping | None = None) -> ChassisState:
     """The state after a step of ``h`` [s] with the wheel forces and the grades held constant, or
-    following ``law`` (:func:`hub_damping`) in the planar velocities. Classical Runge-Kutta;
+    plus ``law`` (:func:`hub_damping`) in the planar velocities. Classical Runge-Kutta;
     where the law's damping is stiff on this step (||h C/M|| > 1/2: a rover creeping below v_eps),
     Lawson's integrating-factor form of it, exact in the law's linear part."""
     if h <= 0.0:
@@ -354,7 +355,7 @@ def advance(p: ChassisParams, x: ChassisState, loads: WheelLoads, h: float, grad
         return _runge_kutta(lambda y: derivative(p, y, loads, grade_pitch, grade_roll), x, h)
 
     def rate(y: ChassisState) -> tuple[float, ...]:
-        return derivative(p, y, _with_law(loads, law, y), grade_pitch, grade_roll)
+        return derivative(p, y, with_law(loads, law, y), grade_pitch, grade_roll)
 
     m = p.planar_mass
     stiff = [[v / m for v in law.C[0]], [v / m for v in law.C[1]], [v / p.I_zz for v in law.C[2]]]

@@ -27,6 +27,7 @@ from .dynamics import (
     sideslip,
     wheel_loads,
     wheel_positions,
+    with_law,
 )
 from .ports import (
     DEFAULTS,
@@ -54,7 +55,7 @@ class Chassis(PortSlave):
     def __init__(self, **kwargs: Any) -> None:
         self._values: dict[str, float] = {p.name: p.start for p in PORTS if p.causality == "parameter"}
         self._forces = [0.0] * (3 * MAX_WHEELS)
-        self._law = [0.0] * (_LAW_SIZE * MAX_WHEELS)  # per wheel: force_vx, force_vy, dFx_dvx, dFx_dvy, dFy_dvx, dFy_dvy
+        self._law = [0.0] * (_LAW_SIZE * MAX_WHEELS)  # per wheel: Fx0, Fy0, dFx_dvx, dFx_dvy, dFy_dvx, dFy_dvy
         self._grades = [0.0, 0.0]  # grade_pitch, grade_roll [rad]
         self._params: ChassisParams | None = None
         self._positions: list[tuple[float, float]] = []
@@ -111,6 +112,7 @@ class Chassis(PortSlave):
 
             def set_law(value: float) -> None:
                 self._law[index] = value
+                self._acceleration = None
 
             return set_law
         if port.causality == "input":
@@ -171,10 +173,14 @@ class Chassis(PortSlave):
             seats[k] = point_acceleration(body, self._current_state(), seat)
         return seats[k]
 
-    def _loads(self):
+    def _set_loads(self):
         n = self.params.n_wheels
         f = self._forces
         return wheel_loads(self._positions, f[0: 3 * n: 3], f[1: 3 * n: 3], f[2: 3 * n: 3])
+
+    def _loads(self):
+        """The wheel force resultants now: those set, plus the wheels' law at the current state."""
+        return with_law(self._set_loads(), self._hub_damping(), self._current_state())
 
     def initialized(self) -> None:
         n = self._values["n_wheels"]
@@ -191,7 +197,7 @@ class Chassis(PortSlave):
         return hub_damping(self._positions, [r[:2] for r in rows], [r[2:] for r in rows])
 
     def step(self, current_time: float, step_size: float) -> bool:
-        self._state = advance(self.params, self._current_state(), self._loads(), step_size, *self._grades, law=self._hub_damping())
+        self._state = advance(self.params, self._current_state(), self._set_loads(), step_size, *self._grades, law=self._hub_damping())
         self._hubs = None
         self._acceleration = None
         return True

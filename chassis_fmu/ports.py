@@ -32,15 +32,15 @@ _FORCE_INPUTS = {
     "Fy": ("N", "lateral force on the chassis, body frame"),
     "Fz": ("N", "suspension force on the chassis, up positive"),
 }
-# Optional: the wheel forces' linear law over a step, F + D (v_hub - v*) (wheel_fmu.unit.hub_sensitivity);
-# unconnected (all 0) the forces are held as set.
+# Optional: the wheel forces' linear law in the hub velocity over a step, F = F0 + D v_hub
+# (wheel_fmu.unit.hub_sensitivity), connected instead of Fx, Fy; unconnected (all 0) the forces are held as set.
 LAW_INPUTS = {
-    "force_vx": ("m/s", "hub longitudinal velocity, body frame, that Fx and Fy were evaluated at"),
-    "force_vy": ("m/s", "hub lateral velocity, body frame, that Fx and Fy were evaluated at"),
-    "dFx_dvx": ("N.s/m", "dFx/dvx of the wheel over the step"),
-    "dFx_dvy": ("N.s/m", "dFx/dvy of the wheel over the step"),
-    "dFy_dvx": ("N.s/m", "dFy/dvx of the wheel over the step"),
-    "dFy_dvy": ("N.s/m", "dFy/dvy of the wheel over the step"),
+    "law.Fx0": ("N", "longitudinal force of its linear law at zero hub velocity"),
+    "law.Fy0": ("N", "lateral force of its linear law at zero hub velocity"),
+    "law.dFx_dvx": ("N.s/m", "dFx/dvx over the step"),
+    "law.dFx_dvy": ("N.s/m", "dFx/dvy over the step"),
+    "law.dFy_dvx": ("N.s/m", "dFy/dvx over the step"),
+    "law.dFy_dvy": ("N.s/m", "dFy/dvy over the step"),
 }
 _STATE_OUTPUTS = {
     "X": ("m", "CoG position along the inertial X axis"),
@@ -79,8 +79,8 @@ INITIAL_STATE = ("X", "Y", "yaw", "yaw_rate", "vx", "vy")
 
 FORCE_NAMES = tuple(f"wheel{i}.{f}" for i in range(1, MAX_WHEELS + 1) for f in _FORCE_INPUTS)
 LAW_NAMES = tuple(f"wheel{i}.{f}" for i in range(1, MAX_WHEELS + 1) for f in LAW_INPUTS)
-_PLANAR_FORCES = tuple(name for name in FORCE_NAMES if not name.endswith(".Fz"))
-_ALL_FORCES = (*FORCE_NAMES, *GRADE_INPUTS)
+_PLANAR_FORCES = (*(name for name in FORCE_NAMES if not name.endswith(".Fz")), *LAW_NAMES)
+_ALL_FORCES = (*FORCE_NAMES, *LAW_NAMES, *GRADE_INPUTS)
 
 PORTS: list[Port] = [
     *(
@@ -90,7 +90,7 @@ PORTS: list[Port] = [
     ),
     *(Port(name, "input", unit, desc, 0.0) for name, (unit, desc) in GRADE_INPUTS.items()),
     *(
-        Port(f"wheel{i}.{f}", "input", unit, f"Wheel {i} {desc} (optional)", 0.0)
+        Port(f"wheel{i}.{f}", "input", unit, f"Wheel {i} {desc} (optional: the forces' law, F = Fx + Fx0 + D v_hub)", 0.0)
         for i in range(1, MAX_WHEELS + 1)
         for f, (unit, desc) in LAW_INPUTS.items()
     ),

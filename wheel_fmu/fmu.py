@@ -12,11 +12,15 @@ with ``hub_velocity_held = 0`` it takes the value set as the master's mean
 over the step and ramps through it (:func:`~wheel_fmu.unit.hub_acceleration`).
 docs/engine.md has the errors with and without the ramp.
 
-Besides the forces the unit offers their sensitivity to the hub velocity
-(``dFx_dvx`` ... [N s/m], :func:`~wheel_fmu.unit.hub_sensitivity`, computed
-once per step at its end) and the hub velocity they were evaluated at
-(``force_vx``, ``force_vy``): a chassis that applies F + D (v - v*) within its
-step keeps the coupling stable where the slip is regularised (docs/engine.md).
+Besides the forces the unit offers their linear law in the hub velocity over
+a step, F = F0 + D v_hub (``law.Fx0``, ``law.Fy0`` [N] and ``law.dFx_dvx`` ...
+[N s/m], :func:`~wheel_fmu.unit.hub_sensitivity`): a chassis that applies it
+within its step keeps the coupling stable where the slip is regularised
+(docs/engine.md). The law is taken once per step, at its end, and kept until
+the next: a hub velocity set afterwards meets a spin that has not yet
+followed it, and the forces then (``Fx``, ``Fy``) answer it with the
+fixed-spin gain, up to 30 times the law's at rest, for the ~35 µs the spin
+takes to follow.
 """
 
 from __future__ import annotations
@@ -27,12 +31,10 @@ from typing import Any
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
-from .ports import FORCE_VELOCITY_NAMES, PORTS, ground_soil, params_from_values
+from .ports import LAW_NAMES, PORTS, ground_soil, params_from_values
 from .unit import (
     INPUT_NAMES,
     OUTPUT_NAMES,
-    SENSITIVITY_NAMES,
-    HubSensitivity,
     WheelInputs,
     WheelState,
     WheelUnitParams,
@@ -57,7 +59,7 @@ class WheelSuspension(PortSlave):
 
     description = "Wheel-suspension unit of a lunar rover: 2-DOF quarter car, wheel spin, Bekker/Janosi-Hanamoto soil (SPEC §3)"
     ports = PORTS
-    vector_outputs = (*OUTPUT_NAMES, *FORCE_VELOCITY_NAMES, *SENSITIVITY_NAMES)
+    vector_outputs = (*OUTPUT_NAMES, *LAW_NAMES)
 
     def __init__(self, **kwargs: Any) -> None:
         self._values = {p.name: p.start for p in PORTS if p.causality != "output"}
@@ -70,7 +72,7 @@ class WheelSuspension(PortSlave):
         self._patch = None  # the contact at the end of the last step, a cache
         self._out = None
         self._history = None  # ((hub_vx, hub_vy) set at the start of the step before [m/s], its length [s])
-        self._sensitivity = None  # HubSensitivity at the end of the last step (None: at the inputs set last)
+        self._law = None  # (F0_x, F0_y, *HubSensitivity) at the end of the last step (None: at the inputs set last)
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -130,10 +132,16 @@ class WheelSuspension(PortSlave):
         return self._state if self._state is not None else initial_state(self.params, self._values["omega0"])
 
     def output_values(self):
-        if self._sensitivity is None:
-            self._sensitivity = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), 0.0, self._patch,
-                                                self._outputs())
-        return (*self._outputs(), self._inputs[_HUB_VX], self._inputs[_HUB_VY], *self._sensitivity)
+        if self._law is None:
+            self._law = self._law_now(0.0)
+        return (*self._outputs(), *self._law)
+
+    def _law_now(self, h: float) -> tuple[float, ...]:
+        """The forces' law at the current state and inputs, over a step ``h`` [s]."""
+        out = self._outputs()
+        d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, out)
+        vx, vy = self._inputs[_HUB_VX], self._inputs[_HUB_VY]
+        return (out.Fx - d.dFx_dvx * vx - d.dFx_dvy * vy, out.Fy - d.dFy_dvx * vx - d.dFy_dvy * vy, *d)
 
     def _outputs(self):
         if self._out is None:
@@ -160,19 +168,19 @@ class WheelSuspension(PortSlave):
         self._inputs[_HUB_VX] = mean[0] + 0.5 * step_size * acceleration[0]
         self._inputs[_HUB_VY] = mean[1] + 0.5 * step_size * acceleration[1]
         self._out = None
-        self._sensitivity = hub_sensitivity(self.params, self._state, WheelInputs(*self._inputs), step_size, self._patch, self._outputs())
+        self._law = self._law_now(step_size)
         return True
 
     def internal_state(self) -> dict[str, Any]:
         return {"state": None if self._state is None else list(self._state), "substep": self._substep,
                 "history": self._history, "inputs": list(self._inputs),
-                "sensitivity": None if self._sensitivity is None else list(self._sensitivity)}
+                "law": self._law}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else WheelState(*values["state"])
         self._substep = values["substep"]
         self._history = None if values["history"] is None else (tuple(values["history"][0]), values["history"][1])
         self._inputs = list(values["inputs"])
-        self._sensitivity = None if values["sensitivity"] is None else HubSensitivity(*values["sensitivity"])
+        self._law = None if values["law"] is None else tuple(values["law"])
         self._patch = None
         self._out = None

@@ -64,16 +64,18 @@ _OUTPUTS = [
     Port("vz_unsprung", "output", "m/s", "Unsprung mass vertical velocity, up positive"),
 ]
 
-# The forces' linear law over a step, F + D (v - v*), for a chassis that treats the wheel's damping
-# of the hub motion implicitly (wheel_fmu.unit.hub_sensitivity); optional in the contract.
-FORCE_VELOCITY_NAMES = ("force_vx", "force_vy")
+# The forces' linear law in the hub velocity over a step, F = F0 + D v_hub, for a chassis that treats the
+# wheel's damping of the hub motion implicitly (wheel_fmu.unit.hub_sensitivity); optional in the contract.
 LAW_OUTPUTS = [
-    Port("force_vx", "output", "m/s", "Hub longitudinal velocity, body frame, that Fx and Fy are evaluated at", depends_on=("hub_vx",)),
-    Port("force_vy", "output", "m/s", "Hub lateral velocity, body frame, that Fx and Fy are evaluated at", depends_on=("hub_vy",)),
-    *(Port(name, "output", "N.s/m", f"d{name[1:3]}/d{name[-2:]}: sensitivity of the force on the chassis to the hub velocity over"
-           " the last step, the spin's relaxation included (body frame)")
+    Port("law.Fx0", "output", "N", "Fx - (dFx/dvx hub_vx + dFx/dvy hub_vy) at the end of the last step: the longitudinal"
+         " force's linear law at zero hub velocity"),
+    Port("law.Fy0", "output", "N", "Fy - (dFy/dvx hub_vx + dFy/dvy hub_vy) at the end of the last step: the lateral"
+         " force's linear law at zero hub velocity"),
+    *(Port(f"law.{name}", "output", "N.s/m", f"d{name[1:3]}/d{name[-2:]} of the force on the chassis (body frame) over the last step,"
+           " the spin's relaxation included")
       for name in SENSITIVITY_NAMES),
 ]
+LAW_NAMES = tuple(p.name for p in LAW_OUTPUTS)
 
 _UNIT_PARAMETERS = {
     "unsprung_mass": ("kg", "Unsprung mass m_u"),

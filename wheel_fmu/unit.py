@@ -591,17 +591,19 @@ def hub_velocity_path(p: WheelUnitParams, now: tuple[float, float], before: tupl
     (v_x, v_y) [m/s], the ramp (d hub_vx/dt, d hub_vy/dt) [m/s^2]) for :func:`advance`.
 
     ``now`` is the velocity set at the start of the step, ``before`` the one set a step
-    earlier and that step's length (None: no step before). Extrapolated linearly, as a
-    master's linear predictor would, and ramped (:func:`hub_acceleration`); where the rover
-    creeps (below ``RAMP_SPEEDS`` v_eps) held at ``now``: there the extrapolation of the
-    regularised, stiff slip feeds a step-to-step oscillation. The transient model holds
-    its extrapolated mean (see :func:`advance`).
+    earlier and that step's length (None: no step before: held). Rolling, it is extrapolated
+    linearly from ``now``, as a master's linear predictor would, and ramped (see
+    :func:`hub_acceleration`). Where the rover creeps (below ``RAMP_SPEEDS`` v_eps) it ramps
+    from ``before`` to ``now`` instead: an extrapolated velocity there feeds a step-to-step
+    oscillation of the regularised, stiff slip, and a held one jumps at every communication
+    point, which the spin (time constant ~35 us) answers with a transient its substeps must
+    resolve. The transient model holds its extrapolated mean (see :func:`advance`).
     """
     if before is None:
         return now, (0.0, 0.0)
     (vx0, vy0), h0 = before
     if not p.transient_slip and min(abs(now[0]), abs(vx0)) <= RAMP_SPEEDS * p.v_eps:
-        return now, (0.0, 0.0)
+        return (0.5 * (vx0 + now[0]), 0.5 * (vy0 + now[1])), ((now[0] - vx0) / h, (now[1] - vy0) / h)
     slope = ((now[0] - vx0) / h0, (now[1] - vy0) / h0)
     mean = (now[0] + 0.5 * h * slope[0], now[1] + 0.5 * h * slope[1])
     return mean, ((0.0, 0.0) if p.transient_slip else slope)
@@ -609,6 +611,7 @@ def hub_velocity_path(p: WheelUnitParams, now: tuple[float, float], before: tupl
 
 # Alexander's two-stage SDIRK: L-stable, second order, stiffly accurate.
 _GAMMA = 1.0 - math.sqrt(0.5)
+_STIFF_SUBSTEP = 10.0  # 1 + gamma dt r^2 F'/J above which a substep is checked against backward Euler too
 
 
 class StepResult(NamedTuple):
@@ -677,8 +680,14 @@ def advance(
         # the embedded first-order solution omega + dt k1 is explicit-like: on a
         # stiff spin it overestimates the error by about (1 - gamma dt f'),
         # which the filter of Hairer & Wanner (IV.8) divides out
-        error = abs(omega_1 - omega - dt * k1) / stiffness
-        ratio = error / (atol + rtol * max(abs(omega), abs(omega_1)))
+        scale = atol + rtol * max(abs(omega), abs(omega_1))
+        ratio = abs(omega_1 - omega - dt * k1) / stiffness / scale
+        if ratio > 1.0 and stiffness > _STIFF_SUBSTEP:
+            # Far past the spin's time constant the filtered estimate still sees the decay of a
+            # shifted equilibrium (a rover creeping: tau ~ 35 us), and shorter substeps make it
+            # worse; backward Euler, L-stable too, takes the measure of what the decay leaves.
+            omega_be, _ = _spin_step(p, omega, patch, *velocity(elapsed[0] + dt), u.torque, dt, guess=omega_1)
+            ratio = min(ratio, abs(omega_1 - omega_be) / scale)
 
         def commit() -> None:
             state[:] = (z_1, vz_1, omega_1)

@@ -229,13 +229,18 @@ class CouplingAlgorithm:
         self.connected_keys = frozenset(self.connected_names)
 
         self.gains = np.zeros(n_u)
+        self._judged_extra = np.zeros(n_u)  # judged gain - gain: the extrapolation a target does itself
         discrete = []
         for c in bound.connections:
             k = self.u_pos[(c.target.name, c.target_variable.name)]
-            self.gains[k] = self.predictors[id(c)].gain
+            predictor = self.predictors[id(c)]
+            self.gains[k] = predictor.gain
+            self._judged_extra[k] = predictor.judged - predictor.gain
             if c.discrete:
                 discrete.append(k)
         self.extrapolates = bool(np.any(self.gains != 0.0))
+        self._judged_apart = bool(np.any(self._judged_extra != 0.0))
+        self.p_judged = np.zeros(n_u) if self._judged_apart else self.p
         self.discrete_positions = np.array(sorted(discrete), dtype=np.intp)
         by_position = sorted(self.u_pos, key=self.u_pos.get)
         held_exactly = set(discrete)
@@ -377,6 +382,14 @@ class CouplingAlgorithm:
             inst.do_step(t, h)
             if stage.read_ahead is not None:
                 inst.get_real(stage.read_ahead.vrs, stage.read_ahead.view)
+        if self._judged_apart:
+            np.copyto(self.p_judged, p)
+            if self.has_previous:
+                extra = np.subtract(u, self.u_prev, out=self._tmp)
+                extra *= self._judged_extra
+                if h != self.h_prev:
+                    extra *= h / self.h_prev
+                self.p_judged += extra
         np.copyto(self.u_prev, u)
         self.has_previous = True
         self.h_prev = h
@@ -392,13 +405,14 @@ class CouplingAlgorithm:
         values exchanged at both ends: the local error of its predictor (for
         linear extrapolation half the second difference, for the trapezoid half
         the source's end-of-step defect, for a held continuous input half the
-        change). Inputs fed by discrete sources are exact and left out; the
+        change; an input its target extrapolates itself is judged by that
+        extrapolation). Inputs fed by discrete sources are exact and left out; the
         order is :attr:`continuous_names`'. A view, overwritten by the next call.
         """
         at = self.continuous_positions
         mean = self.u.take(at) + self.u_prev.take(at)
         mean *= 0.5
-        np.subtract(self.p.take(at), mean, out=self._defect)
+        np.subtract(self.p_judged.take(at), mean, out=self._defect)
         return np.abs(self._defect, out=self._defect)
 
     def signals(self) -> np.ndarray:

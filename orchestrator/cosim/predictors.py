@@ -14,6 +14,10 @@ when the source steps before the target):
   predicted inputs), corrected by the defect d = u(t) - u~(t) of the step
   before; the correction is dropped on a step where a discrete signal of the
   system changed. Second order, and it follows a fast source within the step.
+- ``self``: u(t), for a target unit that predicts the input over the step
+  itself from the values at the communication points (as FMI's input
+  derivatives would let it); judged as linear extrapolation, which is what
+  such a unit does.
 """
 
 from __future__ import annotations
@@ -26,12 +30,18 @@ class Predictor:
     name: str
     gain: float  # held = u + gain * (u - u_prev) for the predictors that look back
     looks_ahead: bool = False
+    judged_gain: float | None = None  # what the target itself extrapolates with, for the coupling defect (None: gain)
+
+    @property
+    def judged(self) -> float:
+        return self.gain if self.judged_gain is None else self.judged_gain
 
 
 HOLD = Predictor("hold", 0.0)
 LINEAR = Predictor("linear", 0.5)
 TRAPEZOID = Predictor("trapezoid", 0.0, looks_ahead=True)
-PREDICTORS = {p.name: p for p in (HOLD, LINEAR, TRAPEZOID)}
+SELF = Predictor("self", 0.0, judged_gain=LINEAR.gain)
+PREDICTORS = {p.name: p for p in (HOLD, LINEAR, TRAPEZOID, SELF)}
 
 # Policies name the predictor of every connection that does not name its own.
 POLICIES = ("hold", "linear")

@@ -5,9 +5,11 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
 
 - the chassis' hub outputs ``wheel<i>.hub_*`` feed wheel i's ``hub_*``;
 - wheel i's ``Fx``, ``Fy``, ``Fz`` feed the chassis' ``wheel<i>.F*``; where
-  both units have them, so does the forces' law over a step (``force_vx``,
-  ``force_vy``, ``dFx_dvx`` ...: F + D (v - v*), which the chassis applies),
-  and then the hub velocities are held: such a wheel predicts them itself;
+  both units have them (and ``force_law`` is on), the forces' linear law in
+  the hub velocity (``law.Fx0``, ``law.Fy0``, ``law.dFx_dvx`` ...) feeds the
+  chassis' ``wheel<i>.law.*`` instead of ``Fx``, ``Fy``, and the hub
+  velocities are given to the wheel as they are (predictor ``self``): such
+  a wheel extrapolates them itself (docs/engine.md);
 - the driver unit's ``wheel<i>.torque`` and ``wheel<i>.steer`` feed wheel
   i's ``torque`` and ``steer`` (its schedules are its ``schedule`` parameter);
   with a speed or yaw-rate hold, its ``wheel<i>.drive_torque`` feeds
@@ -61,8 +63,9 @@ from .spec import (
 )
 
 FORCES = ("Fx", "Fy", "Fz")
-LAW_HOLDS = ("hub_vx", "hub_vy")
-HUB_VELOCITY_HELD = "hub_velocity_held"  # the wheel parameter saying whether the master holds LAW_HOLDS
+LAW_PREDICTS = ("hub_vx", "hub_vy")  # the wheel inputs a wheel that gives its law extrapolates itself
+LAW_REPLACES = ("Fx", "Fy")  # the forces its law replaces at the chassis
+HUB_VELOCITY_HELD = "hub_velocity_held"  # the wheel parameter: 1 when the master holds LAW_PREDICTS
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
@@ -368,13 +371,14 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
     for i in range(1, spec.n_wheels + 1):
         name = f"wheel{i}"
         wheel = ports[name]
-        # a wheel that exchanges its forces' law predicts its hub velocity over the step itself (wheel_fmu.fmu)
+        # a wheel that gives its forces' law predicts its hub velocity over the step itself (wheel_fmu.fmu)
         law = name in law_wheels
         for hub in HUB_OUTPUTS:
-            predictor = "hold" if law and hub in LAW_HOLDS else None
+            predictor = "self" if law and hub in LAW_PREDICTS else None
             connections.append(_connect(CHASSIS, chassis[f"{name}.{hub}"], name, wheel[hub], predictor=predictor))
         for force in FORCES:
-            connections.append(_connect(name, wheel[force], CHASSIS, chassis[f"{name}.{force}"]))
+            if not (law and force in LAW_REPLACES):
+                connections.append(_connect(name, wheel[force], CHASSIS, chassis[f"{name}.{force}"]))
             bounds.append(Bound(name, wheel[force].variable.name, FORCE_BOUND))
         if law:
             connections += [_connect(name, wheel[p], CHASSIS, chassis[f"{name}.{p}"]) for p in LAW_INPUTS]
