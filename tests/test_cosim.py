@@ -131,7 +131,8 @@ def test_an_explicit_port_map_scale(fmu_dir, tmp_path):
     port_map = dict(PORT_MAP, steer=PortMapping("steerDeg", scale=180.0 / np.pi))
     wheels = list(system.wheels)
     wheels[0] = UnitSpec(fmu=c_fmu, port_map=port_map)
-    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir)
+    system = replace(system, force_law=False)
+    swapped = SystemSpec(system.rover, wheels=tuple(wheels), initial_speed=system.initial_speed, fmu_dir=fmu_dir, force_law=False)
     a = run_cosimulation(system, inputs, stop_time=3.0, step_size=0.005)
     b = run_cosimulation(swapped, inputs, stop_time=3.0, step_size=0.005)
     assert np.abs(a["chassis.yaw"] - b["chassis.yaw"]).max() < 1e-9

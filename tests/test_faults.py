@@ -92,14 +92,14 @@ def test_every_instance_is_freed_after_a_failure(tmp_path, fmu_dir, monkeypatch)
 def test_an_exception_inside_a_python_unit(tmp_path, fmus_env):
     code, summary, result = _run(tmp_path, SHORT + '\n[units.wheel2.parameters]\n"soil.shear_modulus" = 0.0\n', fmus_env)
     assert code == 1 and summary["status"] == "failed"
-    assert summary["reason"].startswith("wheel2: Fx = nan at t = 0 s: not a finite number (the unit reported: wheel2: fmi2GetReal failed: ")
+    assert summary["reason"].startswith("wheel2: law.Fx0 = nan at t = 0 s: not a finite number (the unit reported: wheel2: fmi2GetReal failed: ")
     assert "ZeroDivisionError: float division by zero" in summary["reason"]
     assert len(result.time) == 0
 
 
 def test_a_nan_producing_parameter_set(tmp_path, fmus_env):
     code, summary, _ = _run(tmp_path, SHORT + "\n[units.wheel4.parameters]\nsprung_load = 1e308\n", fmus_env)
-    assert code == 1 and summary["reason"] == "wheel4: Fx = nan at t = 0 s: not a finite number"
+    assert code == 1 and summary["reason"] == "wheel4: law.Fx0 = nan at t = 0 s: not a finite number"
 
 
 def test_a_diverging_run(tmp_path, fmus_env):

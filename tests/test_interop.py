@@ -90,7 +90,8 @@ def test_ssp_archive_structure(fmu_dir, tmp_path):
     components = root.findall(f"{{{SSD}}}System/{{{SSD}}}Elements/{{{SSD}}}Component")
     assert [c.get("name") for c in components] == ["chassis", *(f"wheel{i}" for i in range(1, 9)), "driver"]
     connections = root.findall(f"{{{SSD}}}System/{{{SSD}}}Connections/{{{SSD}}}Connection")
-    assert len(connections) == 8 * (4 + 3 + 2)
+    # per wheel: 4 hub signals in; Fz and its forces' law (2 intercepts, 4 sensitivities) out; torque and steering
+    assert len(connections) == 8 * (4 + 1 + 6 + 2)
     experiment = root.find(f"{{{SSD}}}DefaultExperiment")
     assert experiment.get("stopTime") == "30.0"
     params = {p.get("name"): p[0].get("value") for p in chassis_ssv.iter() if p.tag.endswith("}Parameter")}

@@ -96,7 +96,7 @@ class WheelSuspension(PortSlave):
                     if self._values["soil_from_ground"]:  # another soil under the wheel: another contact
                         self._params = None
                         self._patch = None
-                self._out = None
+                self._changed()
 
             return set_ground
         if port.causality == "input":
@@ -105,7 +105,7 @@ class WheelSuspension(PortSlave):
             def set_input(value: float) -> None:
                 self._values[name] = value
                 self._inputs[index] = value
-                self._out = None
+                self._changed()
 
             return set_input
         if port.causality == "parameter":
@@ -114,10 +114,16 @@ class WheelSuspension(PortSlave):
                 self._values[name] = value
                 self._params = None
                 self._patch = None
-                self._out = None
+                self._changed()
 
             return set_parameter
         return None
+
+    def _changed(self) -> None:
+        """An input or parameter was set: the outputs follow; so does the law until the first step."""
+        self._out = None
+        if self._history is None:
+            self._law = None
 
     @property
     def params(self) -> WheelUnitParams:
@@ -151,8 +157,11 @@ class WheelSuspension(PortSlave):
     def initialized(self) -> None:
         self._state = initial_state(self.params, self._values["omega0"])
         self._out = None
+        self._law = None
 
     def step(self, current_time: float, step_size: float) -> bool:
+        if step_size <= 0.0:
+            return True
         inputs = WheelInputs(*self._inputs)
         now = (inputs.hub_vx, inputs.hub_vy)
         if self._values["hub_velocity_held"]:

@@ -599,7 +599,7 @@ def hub_velocity_path(p: WheelUnitParams, now: tuple[float, float], before: tupl
     point, which the spin (time constant ~35 us) answers with a transient its substeps must
     resolve. The transient model holds its extrapolated mean (see :func:`advance`).
     """
-    if before is None:
+    if before is None or h <= 0.0:
         return now, (0.0, 0.0)
     (vx0, vy0), h0 = before
     if not p.transient_slip and min(abs(now[0]), abs(vx0)) <= RAMP_SPEEDS * p.v_eps:

@@ -192,7 +192,10 @@ def _draws(file: Path, mc: Any) -> tuple[list[dict[str, Any]], list[str]]:
         raise ScenarioError(file, "monte_carlo.seed", f"expected an integer, got {seed!r}")
     specs = []
     for kind in ("uniform", "normal"):
-        for key, params in mc.get(kind, {}).items():
+        table = mc.get(kind, {})
+        if not isinstance(table, dict):
+            raise ScenarioError(file, f"monte_carlo.{kind}", f"expected a table of key = [two numbers], got {table!r}")
+        for key, params in table.items():
             ok = isinstance(params, list) and len(params) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in params)
             if not ok or not all(math.isfinite(v) for v in params):
                 raise ScenarioError(file, f"monte_carlo.{kind}.{key}", f"expected [two finite numbers], got {params!r}")

@@ -341,7 +341,9 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             else:
                 parameters[unit_spec.mapping("terrain_z").variable] = terrain.values[0]
         if name.startswith("wheel"):
-            if spec.force_law and _offers_law(name, unit_spec, fmu, spec, fmus):
+            # the transient slip model is not stiff at rest (SPEC §11): its forces are held as they were validated
+            steady = not spec.rover.wheels[int(name[5:]) - 1].transient_slip
+            if spec.force_law and steady and _offers_law(name, unit_spec, fmu, spec, fmus):
                 law_wheels.add(name)
             held = unit_spec.mapping(HUB_VELOCITY_HELD).variable
             if held in fmu.variables:
