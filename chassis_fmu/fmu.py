@@ -62,6 +62,8 @@ class Chassis(PortSlave):
         self._state: ChassisState | None = None
         self._hubs: list[tuple[float, ...]] | None = None
         self._acceleration: BodyAcceleration | None = None  # at the state and the inputs set last, a cache
+        self._resultants = None  # WheelLoads at the state and the inputs set last, a cache
+        self._damping = None  # (HubDamping | None,) of the law inputs set last, a cache
         self._seat_cache: tuple[BodyAcceleration | None, dict[int, tuple[float, float, float]]] = (None, {})
         super().__init__(**kwargs)
 
@@ -104,7 +106,7 @@ class Chassis(PortSlave):
 
             def set_grade(value: float) -> None:
                 self._grades[index] = value
-                self._acceleration = None
+                self._stale()
 
             return set_grade
         if name in LAW_NAMES:
@@ -112,7 +114,8 @@ class Chassis(PortSlave):
 
             def set_law(value: float) -> None:
                 self._law[index] = value
-                self._acceleration = None
+                self._damping = None
+                self._stale()
 
             return set_law
         if port.causality == "input":
@@ -120,7 +123,7 @@ class Chassis(PortSlave):
 
             def set_force(value: float) -> None:
                 self._forces[index] = value
-                self._acceleration = None
+                self._stale()
 
             return set_force
         if port.causality == "parameter":
@@ -129,7 +132,8 @@ class Chassis(PortSlave):
                 self._values[name] = value
                 self._params = None
                 self._hubs = None
-                self._acceleration = None
+                self._damping = None
+                self._stale()
 
             return set_parameter
         return None
@@ -180,7 +184,9 @@ class Chassis(PortSlave):
 
     def _loads(self):
         """The wheel force resultants now: those set, plus the wheels' law at the current state."""
-        return with_law(self._set_loads(), self._hub_damping(), self._current_state())
+        if self._resultants is None:
+            self._resultants = with_law(self._set_loads(), self._hub_damping(), self._current_state())
+        return self._resultants
 
     def initialized(self) -> None:
         n = self._values["n_wheels"]
@@ -188,18 +194,25 @@ class Chassis(PortSlave):
             raise ValueError(f"n_wheels must be even and within 4..{MAX_WHEELS}, got {n}")
         self._state = self._current_state()
         self._hubs = None
+        self._stale()
+
+    def _stale(self) -> None:
+        """The state or an input changed: what is computed from them is recomputed when asked."""
         self._acceleration = None
+        self._resultants = None
 
     def _hub_damping(self):
-        n = self.params.n_wheels
-        law = self._law
-        rows = [law[_LAW_SIZE * i: _LAW_SIZE * (i + 1)] for i in range(n)]
-        return hub_damping(self._positions, [r[:2] for r in rows], [r[2:] for r in rows])
+        if self._damping is None:
+            n = self.params.n_wheels
+            law = self._law
+            rows = [law[_LAW_SIZE * i: _LAW_SIZE * (i + 1)] for i in range(n)]
+            self._damping = (hub_damping(self._positions, [r[:2] for r in rows], [r[2:] for r in rows]),)
+        return self._damping[0]
 
     def step(self, current_time: float, step_size: float) -> bool:
         self._state = advance(self.params, self._current_state(), self._set_loads(), step_size, *self._grades, law=self._hub_damping())
         self._hubs = None
-        self._acceleration = None
+        self._stale()
         return True
 
     def internal_state(self) -> dict[str, Any]:
@@ -211,5 +224,6 @@ class Chassis(PortSlave):
         self._forces = list(values["forces"])
         self._grades = list(values["grades"])
         self._law = list(values["law"])
+        self._damping = None
         self._hubs = None
-        self._acceleration = None
+        self._stale()

@@ -57,6 +57,26 @@ def test_order_of_accuracy_against_the_exact_solution(toy_fmus, algorithm, predi
     assert errors[-1] < (0.02 if expected == 1 else 2e-4)
 
 
+def test_an_input_its_unit_extrapolates_itself_is_held_and_judged_as_linear(toy_fmus):
+    # predictor "self": the unit gets the value of the communication point (as under "hold"), and the
+    # coupling defect is that of the linear extrapolation such a unit does, not half the change
+    held = simulate(toy_system(toy_fmus, predictor="hold"), stop_time=0.2, step_size=0.002, predictor="hold")
+    by_self = simulate(toy_system(toy_fmus, predictor="self"), stop_time=0.2, step_size=0.002, predictor="hold")
+    assert np.array_equal(held["mass1.x"], by_self["mass1.x"])
+    with Execution(toy_system(toy_fmus, predictor="self"), stop_time=1.0, predictor="hold") as ex:
+        ex.initialize()
+        names = ex.algorithm.continuous_names
+        k = names.index(("spring", "x1"))
+        values = [ex.value("spring", "x1")]
+        for _ in range(3):
+            ex.step(0.002)
+            values.append(ex.value("spring", "x1"))
+        before, now, after = values[-3:]
+        expected = abs(now + 0.5 * (now - before) - 0.5 * (now + after))
+        assert ex.algorithm.coupling_defect()[k] == pytest.approx(expected, rel=1e-9)
+        assert expected < 0.5 * 0.5 * abs(after - now)  # half the second difference, well below half the change (hold)
+
+
 def test_the_gauss_seidel_order_follows_the_declared_dependencies(toy_fmus):
     with Execution(toy_system(toy_fmus)) as ex:
         # the spring's forces depend on its inputs: it steps first, the masses follow its end-of-step forces

@@ -2,7 +2,6 @@
 and on real runs of the FMUs it parks, stalls and starts uphill without creep."""
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
@@ -145,7 +144,7 @@ def test_thesis_maneuvers_with_the_transient_model(name, n, fmu_dir, tmp_path):
         assert error(ref, transient, signal) < 0.15, signal
 
 
-def test_the_steady_model_parked_on_a_grade_creeps(fmu_dir, tmp_path):
+def test_the_steady_model_parked_on_a_grade_holds_too(fmu_dir, tmp_path):
+    # with held forces it crept 16 cm a minute in a period-2 limit cycle; the forces' law holds it (docs/engine.md)
     outcome, r = _run("park_on_grade", tmp_path, fmu_dir, slip_model="steady", duration=6.0)
-    assert math.isfinite(r["chassis.X"][-1])
-    assert _creep_per_minute(r, 2.0) > 0.05  # the v_eps-regularised slip: a limit cycle that creeps (README)
+    assert _creep_per_minute(r, 2.0) < 1e-3
