@@ -7,20 +7,22 @@ suspension force from the hub position).
 
 The unit predicts its hub velocity over a step itself, from the values set at
 this communication point and the one before (:func:`~wheel_fmu.unit.hub_velocity_path`:
-linear, ramped; held where the rover creeps), so a master should hold it;
-with ``hub_velocity_held = 0`` it takes the value set as the master's mean
-over the step and ramps through it (:func:`~wheel_fmu.unit.hub_acceleration`).
+linear, ramped; from the last value to the new one where the rover creeps),
+so a master should hold it; with ``law_coupling = 0`` it takes the value set
+as the master's mean over the step and ramps through it
+(:func:`~wheel_fmu.unit.hub_acceleration`), and its law outputs are 0.
 docs/engine.md has the errors with and without the ramp.
 
 Besides the forces the unit offers their linear law in the hub velocity over
 a step, F = F0 + D v_hub (``law.Fx0``, ``law.Fy0`` [N] and ``law.dFx_dvx`` ...
 [N s/m], :func:`~wheel_fmu.unit.hub_sensitivity`): a chassis that applies it
 within its step keeps the coupling stable where the slip is regularised
-(docs/engine.md). The law is taken once per step, at its end, and kept until
-the next: a hub velocity set afterwards meets a spin that has not yet
-followed it, and the forces then (``Fx``, ``Fy``) answer it with the
-fixed-spin gain, up to 30 times the law's at rest, for the ~35 µs the spin
-takes to follow.
+(docs/engine.md). The sensitivity is taken once per step, at its end, with
+the hub velocity then, and kept until the next step: a hub velocity set
+afterwards meets a spin that has not yet followed it, and the forces then
+(``Fx``, ``Fy``) answer it with the fixed-spin gain, up to 30 times the law's
+at rest, for the ~35 µs the spin takes to follow. The intercept follows the
+other inputs (steering, terrain) as they are set.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from .ports import LAW_NAMES, PORTS, ground_soil, params_from_values
 from .unit import (
     INPUT_NAMES,
     OUTPUT_NAMES,
+    HubSensitivity,
     WheelInputs,
     WheelState,
     WheelUnitParams,
@@ -52,6 +55,7 @@ _GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
 _DAMPING = INPUT_NAMES.index("damping")
 _HUB_VX = INPUT_NAMES.index("hub_vx")
 _HUB_VY = INPUT_NAMES.index("hub_vy")
+_NO_LAW = (0.0,) * len(LAW_NAMES)
 
 
 class WheelSuspension(PortSlave):
@@ -72,7 +76,10 @@ class WheelSuspension(PortSlave):
         self._patch = None  # the contact at the end of the last step, a cache
         self._out = None
         self._history = None  # ((hub_vx, hub_vy) set at the start of the step before [m/s], its length [s])
-        self._law = None  # (F0_x, F0_y, *HubSensitivity) at the end of the last step (None: at the inputs set last)
+        # the forces' law: the sensitivity and the hub velocity it was taken at, at the end of the last step
+        # (None: at the inputs set last), and (F0_x, F0_y, *sensitivity) at the other inputs set since, a cache
+        self._taken: tuple[HubSensitivity, tuple[float, float]] | None = None
+        self._law = None
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -101,11 +108,12 @@ class WheelSuspension(PortSlave):
             return set_ground
         if port.causality == "input":
             index = INPUT_NAMES.index(name)
+            velocity = index in (_HUB_VX, _HUB_VY)
 
             def set_input(value: float) -> None:
                 self._values[name] = value
                 self._inputs[index] = value
-                self._changed()
+                self._changed(velocity)
 
             return set_input
         if port.causality == "parameter":
@@ -119,10 +127,13 @@ class WheelSuspension(PortSlave):
             return set_parameter
         return None
 
-    def _changed(self) -> None:
-        """An input or parameter was set: the outputs follow; so does the law until the first step."""
+    def _changed(self, velocity: bool = False) -> None:
+        """An input or parameter was set: the outputs follow; so does the law, but for a hub
+        velocity set after the first step (the law is the forces' answer to that over the step)."""
         self._out = None
         if self._history is None:
+            self._taken = None
+        if not velocity or self._history is None:
             self._law = None
 
     @property
@@ -139,14 +150,26 @@ class WheelSuspension(PortSlave):
 
     def output_values(self):
         if self._law is None:
-            self._law = self._law_now(0.0)
+            self._law = self._law_now()
         return (*self._outputs(), *self._law)
 
-    def _law_now(self, h: float) -> tuple[float, ...]:
-        """The forces' law at the current state and inputs, over a step ``h`` [s]."""
+    def _take_law(self, h: float) -> None:
+        """Take the sensitivity over a step ``h`` [s] at the current state and inputs."""
+        d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, self._outputs())
+        self._taken = (d, (self._inputs[_HUB_VX], self._inputs[_HUB_VY]))
+        self._law = None
+
+    def _law_now(self) -> tuple[float, ...]:
+        """(F0_x, F0_y, *sensitivity): F = F0 + D v_hub through the forces at the hub velocity the law was
+        taken at and the other inputs as set now (0 when not coupled through the law)."""
+        if not self._values["law_coupling"]:
+            return _NO_LAW
+        if self._taken is None:
+            self._take_law(0.0)
+        d, (vx, vy) = self._taken
         out = self._outputs()
-        d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, out)
-        vx, vy = self._inputs[_HUB_VX], self._inputs[_HUB_VY]
+        if (vx, vy) != (self._inputs[_HUB_VX], self._inputs[_HUB_VY]):
+            out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs)._replace(hub_vx=vx, hub_vy=vy), self._patch)
         return (out.Fx - d.dFx_dvx * vx - d.dFx_dvy * vy, out.Fy - d.dFy_dvx * vx - d.dFy_dvy * vy, *d)
 
     def _outputs(self):
@@ -157,6 +180,7 @@ class WheelSuspension(PortSlave):
     def initialized(self) -> None:
         self._state = initial_state(self.params, self._values["omega0"])
         self._out = None
+        self._taken = None
         self._law = None
 
     def step(self, current_time: float, step_size: float) -> bool:
@@ -164,7 +188,7 @@ class WheelSuspension(PortSlave):
             return True
         inputs = WheelInputs(*self._inputs)
         now = (inputs.hub_vx, inputs.hub_vy)
-        if self._values["hub_velocity_held"]:
+        if self._values["law_coupling"]:
             mean, acceleration = hub_velocity_path(self.params, now, self._history, step_size)
         else:
             mean, acceleration = now, hub_acceleration(self.params, now, self._history, step_size)
@@ -177,19 +201,22 @@ class WheelSuspension(PortSlave):
         self._inputs[_HUB_VX] = mean[0] + 0.5 * step_size * acceleration[0]
         self._inputs[_HUB_VY] = mean[1] + 0.5 * step_size * acceleration[1]
         self._out = None
-        self._law = self._law_now(step_size)
+        if self._values["law_coupling"]:
+            self._take_law(step_size)
         return True
 
     def internal_state(self) -> dict[str, Any]:
         return {"state": None if self._state is None else list(self._state), "substep": self._substep,
                 "history": self._history, "inputs": list(self._inputs),
-                "law": self._law}
+                "taken": None if self._taken is None else (list(self._taken[0]), self._taken[1])}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._state = None if values["state"] is None else WheelState(*values["state"])
         self._substep = values["substep"]
         self._history = None if values["history"] is None else (tuple(values["history"][0]), values["history"][1])
         self._inputs = list(values["inputs"])
-        self._law = None if values["law"] is None else tuple(values["law"])
+        taken = values["taken"]
+        self._taken = None if taken is None else (HubSensitivity(*taken[0]), tuple(taken[1]))
+        self._law = None
         self._patch = None
         self._out = None

@@ -66,13 +66,13 @@ _OUTPUTS = [
 
 # The forces' linear law in the hub velocity over a step, F = F0 + D v_hub, for a chassis that treats the
 # wheel's damping of the hub motion implicitly (wheel_fmu.unit.hub_sensitivity); optional in the contract.
-LAW_OUTPUTS = [
-    Port("law.Fx0", "output", "N", "Fx - (dFx/dvx hub_vx + dFx/dvy hub_vy) at the end of the last step: the longitudinal"
-         " force's linear law at zero hub velocity"),
-    Port("law.Fy0", "output", "N", "Fy - (dFy/dvx hub_vx + dFy/dvy hub_vy) at the end of the last step: the lateral"
-         " force's linear law at zero hub velocity"),
+LAW_OUTPUTS = [  # the same dependencies as the forces: a master reads them after the inputs they follow are set
+    Port("law.Fx0", "output", "N", "Fx - (dFx/dvx hub_vx + dFx/dvy hub_vy) at the hub velocity the law was taken at (the end"
+         " of the last step): the longitudinal force's linear law at zero hub velocity", depends_on=_FORCE_DEPS),
+    Port("law.Fy0", "output", "N", "Fy - (dFy/dvx hub_vx + dFy/dvy hub_vy) at the hub velocity the law was taken at (the end"
+         " of the last step): the lateral force's linear law at zero hub velocity", depends_on=_FORCE_DEPS),
     *(Port(f"law.{name}", "output", "N.s/m", f"d{name[1:3]}/d{name[-2:]} of the force on the chassis (body frame) over the last step,"
-           " the spin's relaxation included")
+           " the spin's relaxation included", depends_on=_FORCE_DEPS)
       for name in SENSITIVITY_NAMES),
 ]
 LAW_NAMES = tuple(p.name for p in LAW_OUTPUTS)
@@ -107,9 +107,10 @@ _PARAMETERS = [
          0, variability="fixed", type="Integer"),
     Port("transient_slip", "parameter", "1", "Slip model: 0 steady (SPEC §3), 1 transient, shear displacements as states (SPEC §11)",
          0, variability="fixed", type="Integer"),
-    Port("hub_velocity_held", "parameter", "1",
-         "1: the master holds hub_vx, hub_vy between communication points and the unit predicts them over a step itself"
-         " (held where the rover creeps); 0: the master sets its predicted mean over the step", 1, variability="fixed", type="Integer"),
+    Port("law_coupling", "parameter", "1",
+         "1: coupled through the forces' law (law.* computed each step; the master holds hub_vx, hub_vy between communication"
+         " points and the unit extrapolates them itself); 0: through the forces alone (law.* are 0; the master sets its"
+         " predicted mean of hub_vx, hub_vy over the step)", 1, variability="fixed", type="Integer"),
     Port("soil_model", "parameter", "1", "Wheel-soil model: 0 the thesis' (SPEC §3), 1 Wong-Reece with slip sinkage (SPEC §10; steady slip only)",
          0, variability="fixed", type="Integer"),
     *(Port(f"wong_reece.{name}", "parameter", "1", desc, getattr(WongReece(), name), variability="fixed")

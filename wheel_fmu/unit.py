@@ -390,12 +390,11 @@ def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float,
                     out: WheelOutputs | None = None) -> HubSensitivity:
     """d(Fx, Fy)/d(hub_vx, hub_vy) of the unit at ``x`` under ``u``, averaged over a step ``h`` [s].
 
-    A chassis that applies F + D (v - v*) within its step, v* the hub velocity
-    the forces were evaluated at, treats the wheel's damping of the hub motion
-    implicitly. Below v_eps that damping is the stiffest coupling of the rover
-    (~1e6 N s/m per wheel: §3's regularised slip ratio and slip angle), and
-    held forces then make the co-simulation oscillate from step to step unless
-    the step is below ~1 ms.
+    A chassis that applies the forces' linear law F + D (v - v_now) within its
+    step treats the wheel's damping of the hub motion implicitly. Below v_eps
+    that damping is the stiffest coupling of the rover (~1e6 N s/m per wheel:
+    §3's regularised slip ratio and slip angle), and held forces then make the
+    co-simulation oscillate from step to step unless the step is below ~1 ms.
 
     With the steady slip models the spin follows a change of the hub velocity,
     J dw/dt = T - r F_x,gross(w, v), at the rate k = r dF_x,gross/dw / J: from

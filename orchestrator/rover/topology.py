@@ -65,7 +65,7 @@ from .spec import (
 FORCES = ("Fx", "Fy", "Fz")
 LAW_PREDICTS = ("hub_vx", "hub_vy")  # the wheel inputs a wheel that gives its law extrapolates itself
 LAW_REPLACES = ("Fx", "Fy")  # the forces its law replaces at the chassis
-HUB_VELOCITY_HELD = "hub_velocity_held"  # the wheel parameter: 1 when the master holds LAW_PREDICTS
+LAW_COUPLING = "law_coupling"  # the wheel parameter: 1 coupled through its law (the master holds LAW_PREDICTS)
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
@@ -345,7 +345,7 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             steady = not spec.rover.wheels[int(name[5:]) - 1].transient_slip
             if spec.force_law and steady and _offers_law(name, unit_spec, fmu, spec, fmus):
                 law_wheels.add(name)
-            held = unit_spec.mapping(HUB_VELOCITY_HELD).variable
+            held = unit_spec.mapping(LAW_COUPLING).variable
             if held in fmu.variables:
                 parameters[held] = int(name in law_wheels)
         parameters.update(unit_spec.parameters)
