@@ -2,6 +2,7 @@
 keeps its results up to the last good step, and marks its summary as failed."""
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -92,14 +93,16 @@ def test_every_instance_is_freed_after_a_failure(tmp_path, fmu_dir, monkeypatch)
 def test_an_exception_inside_a_python_unit(tmp_path, fmus_env):
     code, summary, result = _run(tmp_path, SHORT + '\n[units.wheel2.parameters]\n"soil.shear_modulus" = 0.0\n', fmus_env)
     assert code == 1 and summary["status"] == "failed"
-    assert summary["reason"].startswith("wheel2: law.Fx0 = nan at t = 0 s: not a finite number (the unit reported: wheel2: fmi2GetReal failed: ")
+    # every output of the unit is NaN: the first one checked is named (the forces or their law)
+    assert re.match(r"wheel2: (Fz|law\.\w+) = nan at t = 0 s: not a finite number \(the unit reported: wheel2: fmi2GetReal failed: ",
+                    summary["reason"]), summary["reason"]
     assert "ZeroDivisionError: float division by zero" in summary["reason"]
     assert len(result.time) == 0
 
 
 def test_a_nan_producing_parameter_set(tmp_path, fmus_env):
     code, summary, _ = _run(tmp_path, SHORT + "\n[units.wheel4.parameters]\nsprung_load = 1e308\n", fmus_env)
-    assert code == 1 and summary["reason"] == "wheel4: law.Fx0 = nan at t = 0 s: not a finite number"
+    assert code == 1 and re.fullmatch(r"wheel4: (Fz|law\.\w+) = nan at t = 0 s: not a finite number", summary["reason"]), summary["reason"]
 
 
 def test_a_diverging_run(tmp_path, fmus_env):

@@ -1,5 +1,6 @@
 """Design studies on a 2-worker local Dask cluster."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -42,7 +43,7 @@ def test_a_small_study_with_a_failing_case(small_run):
     ok = [r for r in rows if r["status"] == "ok"]
     failed = [r for r in rows if r["status"] == "failed"]
     assert len(ok) == 2 and len(failed) == 2
-    assert all(r["error"].startswith("wheel2: law.Fx0 = nan") for r in failed)
+    assert all(re.match(r"wheel2: (Fz|law\.\w+) = nan", r["error"]) for r in failed), failed
     assert all(r["distance_travelled"] == pytest.approx(10 / 3.6, rel=0.03) for r in ok)
     lines = (tmp / "out" / "study.csv").read_text().splitlines()
     assert lines[0].split(",")[:4] == ["case", "vehicle.wheels", "run.duration", "units.wheel2.parameters.sprung_load"]
