@@ -345,9 +345,9 @@ def _build(spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuFile], prob
             steady = not spec.rover.wheels[int(name[5:]) - 1].transient_slip
             if spec.force_law and steady and _offers_law(name, unit_spec, fmu, spec, fmus):
                 law_wheels.add(name)
-            held = unit_spec.mapping(LAW_COUPLING).variable
-            if held in fmu.variables:
-                parameters[held] = int(name in law_wheels)
+            coupling = unit_spec.mapping(LAW_COUPLING).variable
+            if coupling in fmu.variables:
+                parameters[coupling] = int(name in law_wheels)
         parameters.update(unit_spec.parameters)
         ports[name] = found
         # a driver that announces its schedules' switches lets variable steps end on them
