@@ -390,7 +390,7 @@ def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float,
                     out: WheelOutputs | None = None) -> HubSensitivity:
     """d(Fx, Fy)/d(hub_vx, hub_vy) of the unit at ``x`` under ``u``, averaged over a step ``h`` [s].
 
-    A chassis that applies the forces' linear law F + D (v - v_now) within its
+    A chassis that applies the forces' linear law F = F0 + D v_hub within its
     step treats the wheel's damping of the hub motion implicitly. Below v_eps
     that damping is the stiffest coupling of the rover (~1e6 N s/m per wheel:
     §3's regularised slip ratio and slip angle), and held forces then make the
