@@ -11,6 +11,9 @@ monolithic reference (% of range over X, Y, yaw, v_x) of
 - libcosimpy (the Open Simulation Platform's master) and Ecos (ecospy) running
   our SSP export of the scenario (the same FMUs, connections, parameters and
   driver unit) at the same fixed step;
+- libcosim's error-controlled ECCO algorithm at several tolerances, on the
+  export without the forces' law (each wheel force and the hub velocity it
+  acts on is one power bond), to compare accuracy at equal wall time;
 - our master on do-nothing pythonfmu FMUs with the same variables, and a
   floor: the same FMI calls, taken from our master's compiled plan, made on
   them in a bare loop (the difference is the master's own cost);
@@ -213,6 +216,7 @@ class Row:
     adaptive_steps: int
     ecos: float | None
     errors: dict[str, float | None]  # largest error against the reference [% of range], per master
+    ecco: list[tuple[float, float, int, float]]  # libcosim ECCO: (tolerance, wall [s], steps, largest error [%])
 
 
 def largest_error(reference, time, values: dict) -> float:
@@ -274,9 +278,19 @@ def measure(n: int, args, fmu_dir: Path, work: Path, null_dir: Path) -> Row:
             errors["ecos"] = largest_error(reference_result, theirs["time"], theirs)
         except masters.NotInstalled as exc:
             print(f"ecospy not available ({exc}); pip install ecospy (and Debian's libtbb12)", file=sys.stderr)
+    ecco = []
+    if not args.no_libcosim and args.ecco_tolerances:
+        held = export_ssp(scenario, work / f"rover{scenario.n_wheels}_held_forces.ssp", fmu_dir=fmu_dir, force_law=False)
+        for tolerance in args.ecco_tolerances:
+            try:
+                seconds = median_time(lambda tol=tolerance: masters.libcosim_ecco(held, scenario.duration, tolerance=tol), args.repeats)
+            except masters.NotInstalled:
+                break
+            theirs = masters.libcosim_ecco(held, scenario.duration, tolerance=tolerance)
+            ecco.append((tolerance, seconds, theirs["steps"], largest_error(reference_result, theirs["time"], theirs)))
     ours_null, floor = (median_time(fn, args.repeats) for fn in null_runners(scenario, step, null_dir))
     return Row(n, step, steps, scenario.duration, wall, timer.total / instrumented, timer.calls, reference, lib, ours_null, floor,
-               adaptive, adaptive_result.metadata["steps"], ecos, errors)
+               adaptive, adaptive_result.metadata["steps"], ecos, errors, ecco)
 
 
 def report(rows: list[Row], repeats: int) -> None:
@@ -293,6 +307,8 @@ def report(rows: list[Row], repeats: int) -> None:
             (f"Ecos (ecospy), our SSP export, fixed {fixed}", r.ecos, r.steps, r.errors["ecos"]),
             ("our master on do-nothing FMUs with the same variables", r.ours_null, r.steps, None),
             ("floor: the same FMI calls on them, no master", r.floor, r.steps, None),
+            *((f"libcosimpy ECCO, tolerance {tol:g}, held forces as power bonds", seconds, steps, error)
+              for tol, seconds, steps, error in r.ecco),
         ):
             if seconds is not None:
                 per_step = "" if steps is None else f"{seconds / steps * 1e6:.0f}"
@@ -308,6 +324,8 @@ def report(rows: list[Row], repeats: int) -> None:
             ratios.append(f"adaptive vs libcosimpy: {r.libcosim / r.adaptive:.2f}x; fixed vs libcosimpy: {r.libcosim / r.ours:.2f}x")
         if r.ecos:
             ratios.append(f"adaptive vs Ecos: {r.ecos / r.adaptive:.2f}x; fixed vs Ecos: {r.ecos / r.ours:.2f}x")
+        for tol, seconds, _steps, error in r.ecco:
+            ratios.append(f"adaptive vs ECCO {tol:g}: {seconds / r.adaptive:.2f}x faster, error {r.errors['adaptive']:.3f} vs {error:.3f} %")
         ratios.append(f"fixed / floor: {r.ours / r.floor:.2f}")
         print("        " + "; ".join(ratios))
 
@@ -319,6 +337,8 @@ def main() -> None:
     parser.add_argument("--step", type=float, default=None, help="communication step [s] (default: the scenario's)")
     parser.add_argument("--no-libcosim", action="store_true")
     parser.add_argument("--no-ecos", action="store_true")
+    parser.add_argument("--ecco-tolerances", type=float, nargs="*", default=[1e-3, 1e-2, 1e-1],
+                        help="libcosim ECCO runs at these tolerances (absolute and relative; none: no ECCO rows)")
     args = parser.parse_args()
     fmu_dir = default_fmu_dir()
     if not fmus_up_to_date(fmu_dir):

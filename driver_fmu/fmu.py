@@ -33,8 +33,17 @@ from fmu_common.slave import PortSlave
 
 from .holds import PIGains, advance_integral, drive_torque, hold_torque, speed_along, yaw_rate_command
 from .path import Pursuit, pursue
-from .ports import MAX_WHEELS, NEXT_EVENT, NO_EVENT, PATH_PARAMETERS, PORTS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
-from .schedule import DriverProgram, decode_schedules
+from .ports import (
+    MAX_WHEELS,
+    NEXT_EVENT,
+    NO_EVENT,
+    PATH_PARAMETERS,
+    PORTS,
+    SPEED_HOLD_PARAMETERS,
+    YAW_HOLD_PARAMETERS,
+    table_variable,
+)
+from .schedule import DriverProgram, decode_schedules, program_from_table
 from .steering import wheel_angles
 
 _NO_PATH = Pursuit(0.0, 0.0, 0.0, 0.0, 0.0)
@@ -76,8 +85,8 @@ class _Hold:
 
 
 class DriverSchedule(PortSlave):
-    """Torque and steering of every wheel over time, from a JSON schedule parameter, with optional
-    speed and yaw-rate holds and a path follower."""
+    """Torque and steering of every wheel over time, from a JSON schedule parameter or its table of
+    Real parameters, with optional speed and yaw-rate holds and a path follower."""
 
     description = (f"Driver of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules,"
                    " speed hold (SPEC §8), yaw-rate hold and pure-pursuit path following")
@@ -123,7 +132,7 @@ class DriverSchedule(PortSlave):
 
         def set_value(value: Any) -> None:
             self._values[name] = value
-            if name == "schedule":
+            if name == "schedule" or name.startswith("table."):
                 self._program = None
             if port.causality == "parameter":
                 self._target_cache = None
@@ -135,7 +144,12 @@ class DriverSchedule(PortSlave):
     @property
     def program(self) -> DriverProgram:
         if self._program is None:
-            self._program = decode_schedules(self._values["schedule"])
+            if self._values[table_variable("points")] == 0:
+                self._program = decode_schedules(self._values["schedule"])
+            elif self._values["schedule"].strip():
+                raise ValueError(f"both the String parameter 'schedule' and {table_variable('points')} > 0 are set: set one form")
+            else:
+                self._program = program_from_table(self._values)
             if self._program.path is not None:
                 self._program.path.path.check_lookahead(self._values["lookahead"])
         return self._program

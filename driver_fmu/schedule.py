@@ -1,4 +1,4 @@
-"""Driver input schedules: piecewise signals of time, and their JSON form.
+"""Driver input schedules: piecewise signals of time, their JSON form and their table of Real parameters.
 
 Standard library only: the driver-schedule FMU evaluates the same schedules
 the orchestrator hands to the wheel units.
@@ -9,11 +9,12 @@ from __future__ import annotations
 import bisect
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import cached_property
 
 from .path import Path
+from .ports import INTERPOLATIONS, MAX_WHEELS, TABLE_POINTS, table_variable
 
 
 @dataclass(frozen=True)
@@ -172,3 +173,74 @@ def decode_schedules(text: str) -> DriverProgram:
     program = DriverProgram(tuple(Schedule.from_dict(w["torque"]) for w in wheels), tuple(Schedule.from_dict(w["steer"]) for w in wheels),
                             speed, hold, yaw_rate, (), path, bool(data.get("speed_along_wheels", False)))
     return replace(program, side=side) if program.yaw_hold else program
+
+
+def program_from_table(values: Mapping[str, object]) -> DriverProgram:
+    """The program of the schedules' Real-parameter form: ``values`` maps the driver's ``table.*``
+    parameter names to their values (:data:`~.ports.PORTS`); ``table.points`` > 0 breakpoints are used."""
+    points = values[table_variable("points")]
+    if not 1 <= points <= TABLE_POINTS:
+        raise ValueError(f"{table_variable('points')} = {points}: expected 1 to {TABLE_POINTS} (0 plays 'schedule')")
+    times = tuple(float(values[table_variable("time", point=k)]) for k in range(1, points + 1))
+    for k, (before, t) in enumerate(zip((-math.inf, *times), times), start=1):
+        if not (math.isfinite(t) and t >= before):
+            raise ValueError(f"{table_variable('time', point=k)} = {t}: expected a finite time, not before the one ahead of it")
+
+    def interpolation(name: str) -> str:
+        code = values[name]
+        if code not in (0, 1):
+            raise ValueError(f"{name} = {code}: expected 0 (held) or 1 (linear)")
+        return INTERPOLATIONS[code]
+
+    def schedule(signal: str, wheel: int | None, interpolation_name: str) -> Schedule:
+        series = tuple(float(values[table_variable(signal, wheel, k)]) for k in range(1, points + 1))
+        try:
+            return Schedule(times, series, interpolation(interpolation_name))
+        except ValueError as exc:
+            raise ValueError(f"{table_variable(signal, wheel)}[1..{points}]: {exc}") from None
+
+    wheels = range(1, MAX_WHEELS + 1)
+    torque = tuple(schedule("torque", i, table_variable("torque_interpolation", i)) for i in wheels)
+    steer = tuple(schedule("steer", i, table_variable("steer_interpolation", i)) for i in wheels)
+    hold_on = values[table_variable("speed_hold")]
+    if hold_on not in (0, 1):
+        raise ValueError(f"{table_variable('speed_hold')} = {hold_on}: expected 0 (off) or 1 (on)")
+    if not hold_on:
+        return DriverProgram(torque, steer)
+    shares = tuple(Schedule.constant(float(values[table_variable("hold_share", i)])) for i in wheels)
+    return DriverProgram(torque, steer, schedule("speed", None, table_variable("speed_interpolation")), shares,
+                         speed_along_wheels=bool(values[table_variable("speed_along_wheels")]))
+
+
+def tabulate(program: DriverProgram) -> dict[str, float | int] | None:
+    """The ``table.*`` parameter values that play ``program`` (as :func:`program_from_table` reads
+    them), every schedule sampled at the union of their breakpoints; None when the table cannot hold
+    it: a yaw-rate hold or a path, more than :data:`~.ports.MAX_WHEELS` wheels or
+    :data:`~.ports.TABLE_POINTS` distinct breakpoints, a hold share that changes over time, or a
+    linear schedule that jumps (a repeated time)."""
+    if program.yaw_hold or program.path is not None or len(program.torque) > MAX_WHEELS:
+        return None
+    channels = [*program.torque, *program.steer, *((program.speed,) if program.speed is not None else ())]
+    if any(s.interpolation == "linear" and len(set(s.times)) < len(s.times) for s in channels):
+        return None
+    if any(len(set(s.values)) > 1 for s in program.hold):
+        return None
+    times = sorted({t for s in channels for t in s.times})
+    if len(times) > TABLE_POINTS:
+        return None
+    out: dict[str, float | int] = {table_variable("points"): len(times)}
+    out.update({table_variable("time", point=k): t for k, t in enumerate(times, start=1)})
+
+    def sampled(schedule: Schedule, signal: str, wheel: int | None, interpolation_name: str) -> None:
+        out.update({table_variable(signal, wheel, k): schedule(t) for k, t in enumerate(times, start=1)})
+        out[interpolation_name] = INTERPOLATIONS.index(schedule.interpolation)
+
+    for i, (torque, steer) in enumerate(zip(program.torque, program.steer), start=1):
+        sampled(torque, "torque", i, table_variable("torque_interpolation", i))
+        sampled(steer, "steer", i, table_variable("steer_interpolation", i))
+    if program.speed is not None:
+        out[table_variable("speed_hold")] = 1
+        sampled(program.speed, "speed", None, table_variable("speed_interpolation"))
+        out[table_variable("speed_along_wheels")] = int(program.speed_along_wheels)
+        out.update({table_variable("hold_share", i): share.values[0] for i, share in enumerate(program.hold, start=1)})
+    return out

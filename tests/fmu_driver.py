@@ -26,9 +26,12 @@ class Driven:
         self.fmu.exitInitializationMode()
         self.t = 0.0
 
-    def set(self, **values: float) -> None:
+    def set(self, **values: float | str) -> None:
         ints = {k: v for k, v in values.items() if self.types[k] == "Integer"}
-        reals = {k: v for k, v in values.items() if k not in ints}
+        strings = {k: v for k, v in values.items() if self.types[k] == "String"}
+        reals = {k: v for k, v in values.items() if k not in ints and k not in strings}
+        if strings:
+            self.fmu.setString([self.vr[k] for k in strings], list(strings.values()))
         if reals:
             self.fmu.setReal([self.vr[k] for k in reals], list(reals.values()))
         if ints:

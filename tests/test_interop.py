@@ -96,8 +96,11 @@ def test_ssp_archive_structure(fmu_dir, tmp_path):
     assert experiment.get("stopTime") == "30.0"
     params = {p.get("name"): p[0].get("value") for p in chassis_ssv.iter() if p.tag.endswith("}Parameter")}
     assert params["n_wheels"] == "8" and float(params["vx0"]) == pytest.approx(10 / 3.6)
-    schedule = json.loads(next(p[0].get("value") for p in driver_ssv.iter() if p.tag.endswith("}Parameter")))
-    steer = [w["steer"]["values"] for w in schedule["wheels"]]
+    # the schedules as Real (and Integer) table parameters, which every tool sets, not the String form
+    driver = {p.get("name"): p[0] for p in driver_ssv.iter() if p.tag.endswith("}Parameter")}
+    assert "schedule" not in driver and driver["table.points"].tag.endswith("}Integer")
+    points = int(driver["table.points"].get("value"))
+    steer = [[float(driver[f"table.wheel{i}.steer[{k}]"].get("value")) for k in range(1, points + 1)] for i in range(1, 9)]
     assert steer[0] == steer[1] and steer[-1] == [-v for v in steer[0]] and max(steer[0]) == pytest.approx(np.radians(5))
     connectors = {c.get("name"): c for c in components[1].iter() if c.tag.endswith("}Connector")}
     assert connectors["hub_vx"].get("kind") == "input" and connectors["hub_vx"][0].get("unit") == "m/s"

@@ -147,7 +147,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, n_wheels=args.wheels, step_size=args.step, slip_model=args.slip_model, soil_model=args.soil_model,
                              step_control=args.step_control, tolerance=args.tolerance)
     try:
-        path = export_ssp(scenario, Path(args.out))
+        path = export_ssp(scenario, Path(args.out), force_law=not args.held_forces)
     except (ConfigurationError, FmuError) as exc:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
@@ -311,6 +311,8 @@ def build_parser() -> argparse.ArgumentParser:
     ssp.add_argument("scenario", help="scenario TOML file")
     ssp.add_argument("--out", default="rover.ssp", help="archive to write (default: rover.ssp)")
     _overrides(ssp)
+    ssp.add_argument("--held-forces", action="store_true",
+                     help="connect the wheel forces themselves, not their law over a step (plain force/velocity power bonds, e.g. for ECCO)")
     ssp.set_defaults(handler=_export_ssp)
 
     check = sub.add_parser("check", help="compliance checks of FMUs (default: the FMUs in fmus/)")

@@ -1,14 +1,17 @@
 """``rover-cosim export-ssp``: a scenario's system as an SSP 1.0 archive.
 
 The archive holds the same system a run of the scenario steps (chassis,
-wheels and the driver unit, whose schedules are its ``schedule`` parameter),
-so a tool that knows nothing of scenario files reproduces the maneuver from
-the archive alone, and ``rover-cosim run ARCHIVE.ssp`` gives the run's
-results again.
+wheels and the driver unit), so a tool that knows nothing of scenario files
+reproduces the maneuver from the archive alone, and ``rover-cosim run
+ARCHIVE.ssp`` gives the run's results again. The driver's schedules are its
+Real ``table.*`` parameters where they fit the table (open-loop schedules and
+the speed hold, up to 16 breakpoints: every tool sets Real parameters), else
+its String ``schedule`` (yaw-rate holds, paths), which some tools drop.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import fnmatch
 from pathlib import Path
 
@@ -22,8 +25,10 @@ from .scenario import Scenario, ScenarioError
 __all__ = ["SSD", "export_ssp"]
 
 
-def export_ssp(scenario: Scenario, out: str | Path, *, fmu_dir: Path | None = None) -> Path:
-    """Write ``scenario`` as an SSP archive at ``out``; returns its path."""
+def export_ssp(scenario: Scenario, out: str | Path, *, fmu_dir: Path | None = None, force_law: bool = True) -> Path:
+    """Write ``scenario`` as an SSP archive at ``out``; returns its path. ``force_law=False``
+    connects the wheel forces themselves instead of their law over a step (docs/engine.md): every
+    wheel force then meets the hub velocity it acts on as a plain power bond."""
     if scenario.kind != "maneuver":
         raise ScenarioError(scenario.file, "kind", "only a maneuver can be exported as SSP")
     if scenario.parameter_events():
@@ -32,7 +37,7 @@ def export_ssp(scenario: Scenario, out: str | Path, *, fmu_dir: Path | None = No
 
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     ensure_fmus(fmu_dir, log=lambda *_: None)
-    spec = scenario.system(fmu_dir)
+    spec = dataclasses.replace(scenario.system(fmu_dir), force_law=force_law, schedule_table=True)
     rover = rover_system(spec, scenario.inputs(spec.rover))
     try:
         system = rover.system

@@ -96,6 +96,7 @@ class SystemSpec:
     suspension_unit: UnitSpec = field(default_factory=UnitSpec)
     seats: tuple[tuple[float, float, float], ...] = chassis_ports.DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     force_law: bool = True  # wheels and chassis that offer it exchange the forces' law over a step (docs/engine.md)
+    schedule_table: bool = False  # a driver that has them gets its schedules as Real table parameters where they fit
 
     def __post_init__(self) -> None:
         if not self.wheels:

@@ -41,7 +41,7 @@ from pathlib import Path
 
 from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, LAW_INPUTS, MAX_SEATS
 from driver_fmu.ports import NEXT_EVENT, PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
-from driver_fmu.schedule import PathProgram, encode_schedules
+from driver_fmu.schedule import PathProgram, decode_schedules, encode_schedules, tabulate
 from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
 
@@ -245,6 +245,9 @@ def _driver_parameters(spec: SystemSpec, unit_spec, fmu: FmuFile, inputs: DriveI
                                 side=() if yaw is None else yaw.side, path=path,
                                 speed_along_wheels=speed is not None and speed.along_wheels)
     values: dict[str, object] = {"schedule": schedule}
+    table = tabulate(decode_schedules(schedule)) if spec.schedule_table else None
+    if table is not None and all(unit_spec.mapping(name).variable in fmu.variables for name in table):
+        values = dict(table)  # tools that cannot set a String parameter read these
     if speed is not None:
         values.update(zip(SPEED_HOLD_PARAMETERS, (speed.gains.gain, speed.gains.integral_gain, speed.gains.torque_limit, speed.torque0)))
     if yaw is not None:
