@@ -17,7 +17,7 @@ from .holds import DEFAULT_TORQUE_LIMIT
 
 MAX_WHEELS = 12
 TABLE_POINTS = 16  # breakpoints of the schedules' Real-parameter form
-INTERPOLATIONS = ("hold", "linear")  # the table's Integer interpolation codes 0, 1
+INTERPOLATIONS = ("hold", "linear")  # the table's interpolation codes 0, 1
 
 
 def table_variable(name: str, wheel: int | None = None, point: int | None = None) -> str:
@@ -82,8 +82,9 @@ PORTS: list[Port] = [
     ),
     Port(table_variable("points"), "parameter", "1",
          "Breakpoints used of the schedules' Real-parameter form (the table.* parameters), for tools that cannot set the"
-         f" String 'schedule': 0 (default) plays 'schedule', 1 to {TABLE_POINTS} the table; both set is an error",
-         0, variability="fixed", type="Integer"),
+         f" String 'schedule': 0 (default) plays 'schedule', 1 to {TABLE_POINTS} the table; both set is an error. The table's"
+         " counts, codes and switches are Real parameters too, whole numbers: some tools set every parameter as a Real",
+         0.0, variability="fixed"),
     *(Port(table_variable("time", point=k), "parameter", "s", f"Schedule table: breakpoint {k}, shared by every signal of the table"
            " (non-decreasing, finite)", 0.0, variability="fixed") for k in range(1, TABLE_POINTS + 1)),
     *(Port(table_variable(signal, i, k), "parameter", unit, f"Schedule table: wheel {i} {desc} at breakpoint {k}", 0.0,
@@ -92,17 +93,16 @@ PORTS: list[Port] = [
       for signal, unit, desc in (("torque", "N.m", "driving torque"), ("steer", "rad", "steering angle"))
       for k in range(1, TABLE_POINTS + 1)),
     *(Port(table_variable(f"{signal}_interpolation", i), "parameter", "1",
-           f"Schedule table: wheel {i} {signal} between breakpoints, 0 held from each one, 1 linear", 0, variability="fixed",
-           type="Integer")
+           f"Schedule table: wheel {i} {signal} between breakpoints, 0 held from each one, 1 linear", 0.0, variability="fixed")
       for i in range(1, MAX_WHEELS + 1) for signal in ("torque", "steer")),
-    Port(table_variable("speed_hold"), "parameter", "1", "Schedule table: 1 turns the speed hold on, to the target table.speed[k]", 0,
-         variability="fixed", type="Integer"),
+    Port(table_variable("speed_hold"), "parameter", "1", "Schedule table: 1 turns the speed hold on, to the target table.speed[k]", 0.0,
+         variability="fixed"),
     *(Port(table_variable("speed", point=k), "parameter", "m/s", f"Schedule table: speed-hold target at breakpoint {k}", 0.0,
            variability="fixed") for k in range(1, TABLE_POINTS + 1)),
-    Port(table_variable("speed_interpolation"), "parameter", "1", "Schedule table: speed target between breakpoints, 0 held, 1 linear", 0,
-         variability="fixed", type="Integer"),
+    Port(table_variable("speed_interpolation"), "parameter", "1", "Schedule table: speed target between breakpoints, 0 held, 1 linear", 0.0,
+         variability="fixed"),
     Port(table_variable("speed_along_wheels"), "parameter", "1", "Schedule table: 1 holds the speed along wheel 1's heading (crab steering)",
-         0, variability="fixed", type="Integer"),
+         0.0, variability="fixed"),
     *(Port(table_variable("hold_share", i), "parameter", "1", f"Schedule table: wheel {i}'s share of the speed hold's torque", 0.0,
            variability="fixed") for i in range(1, MAX_WHEELS + 1)),
     Port("speed_gain", "parameter", "N.s", "Speed hold proportional gain Kp [N m per m/s]", 0.0, variability="fixed"),

@@ -179,8 +179,9 @@ def program_from_table(values: Mapping[str, object]) -> DriverProgram:
     """The program of the schedules' Real-parameter form: ``values`` maps the driver's ``table.*``
     parameter names to their values (:data:`~.ports.PORTS`); ``table.points`` > 0 breakpoints are used."""
     points = values[table_variable("points")]
-    if not 1 <= points <= TABLE_POINTS:
-        raise ValueError(f"{table_variable('points')} = {points}: expected 1 to {TABLE_POINTS} (0 plays 'schedule')")
+    if points not in range(1, TABLE_POINTS + 1):
+        raise ValueError(f"{table_variable('points')} = {points:g}: expected a whole number 1 to {TABLE_POINTS} (0 plays 'schedule')")
+    points = int(points)
     times = tuple(float(values[table_variable("time", point=k)]) for k in range(1, points + 1))
     for k, (before, t) in enumerate(zip((-math.inf, *times), times), start=1):
         if not (math.isfinite(t) and t >= before):
@@ -189,8 +190,8 @@ def program_from_table(values: Mapping[str, object]) -> DriverProgram:
     def interpolation(name: str) -> str:
         code = values[name]
         if code not in (0, 1):
-            raise ValueError(f"{name} = {code}: expected 0 (held) or 1 (linear)")
-        return INTERPOLATIONS[code]
+            raise ValueError(f"{name} = {code:g}: expected 0 (held) or 1 (linear)")
+        return INTERPOLATIONS[int(code)]
 
     def schedule(signal: str, wheel: int | None, interpolation_name: str) -> Schedule:
         series = tuple(float(values[table_variable(signal, wheel, k)]) for k in range(1, points + 1))
@@ -204,7 +205,7 @@ def program_from_table(values: Mapping[str, object]) -> DriverProgram:
     steer = tuple(schedule("steer", i, table_variable("steer_interpolation", i)) for i in wheels)
     hold_on = values[table_variable("speed_hold")]
     if hold_on not in (0, 1):
-        raise ValueError(f"{table_variable('speed_hold')} = {hold_on}: expected 0 (off) or 1 (on)")
+        raise ValueError(f"{table_variable('speed_hold')} = {hold_on:g}: expected 0 (off) or 1 (on)")
     if not hold_on:
         return DriverProgram(torque, steer)
     shares = tuple(Schedule.constant(float(values[table_variable("hold_share", i)])) for i in wheels)
@@ -212,7 +213,7 @@ def program_from_table(values: Mapping[str, object]) -> DriverProgram:
                          speed_along_wheels=bool(values[table_variable("speed_along_wheels")]))
 
 
-def tabulate(program: DriverProgram) -> dict[str, float | int] | None:
+def tabulate(program: DriverProgram) -> dict[str, float] | None:
     """The ``table.*`` parameter values that play ``program`` (as :func:`program_from_table` reads
     them), every schedule sampled at the union of their breakpoints; None when the table cannot hold
     it: a yaw-rate hold or a path, more than :data:`~.ports.MAX_WHEELS` wheels or
@@ -228,19 +229,19 @@ def tabulate(program: DriverProgram) -> dict[str, float | int] | None:
     times = sorted({t for s in channels for t in s.times})
     if len(times) > TABLE_POINTS:
         return None
-    out: dict[str, float | int] = {table_variable("points"): len(times)}
+    out: dict[str, float] = {table_variable("points"): float(len(times))}
     out.update({table_variable("time", point=k): t for k, t in enumerate(times, start=1)})
 
     def sampled(schedule: Schedule, signal: str, wheel: int | None, interpolation_name: str) -> None:
         out.update({table_variable(signal, wheel, k): schedule(t) for k, t in enumerate(times, start=1)})
-        out[interpolation_name] = INTERPOLATIONS.index(schedule.interpolation)
+        out[interpolation_name] = float(INTERPOLATIONS.index(schedule.interpolation))
 
     for i, (torque, steer) in enumerate(zip(program.torque, program.steer), start=1):
         sampled(torque, "torque", i, table_variable("torque_interpolation", i))
         sampled(steer, "steer", i, table_variable("steer_interpolation", i))
     if program.speed is not None:
-        out[table_variable("speed_hold")] = 1
+        out[table_variable("speed_hold")] = 1.0
         sampled(program.speed, "speed", None, table_variable("speed_interpolation"))
-        out[table_variable("speed_along_wheels")] = int(program.speed_along_wheels)
+        out[table_variable("speed_along_wheels")] = float(program.speed_along_wheels)
         out.update({table_variable("hold_share", i): share.values[0] for i, share in enumerate(program.hold, start=1)})
     return out

@@ -54,11 +54,12 @@ def test_check_fails_cleanly_on_corrupted_and_foreign_fmus(tmp_path, fmu_dir):
     assert main(["check", str(erroring)]) == 1
 
 
-@pytest.mark.parametrize("master", ["libcosim", "ecos"])
+@pytest.mark.parametrize("master", ["libcosim", "ecos", "omsimulator"])
 @pytest.mark.parametrize("n", [6, pytest.param(8, marks=pytest.mark.slow)])
 def test_exported_ssp_runs_in_other_masters_as_exported(master, n, fmu_dir, tmp_path):
-    """libcosim (libcosimpy) and Ecos (ecospy) run the exported front steering as it is, within 1 %
-    of ours on X, Y, yaw."""
+    """libcosim (libcosimpy), Ecos (ecospy) and OMSimulator (built from its sources by
+    benchmarks/build_omsimulator.sh, else skipped) run the exported front steering as it is, within
+    1 % of ours on X, Y, yaw."""
     from orchestrator.apps.scenario import load_scenario
 
     from .third_party import masters
@@ -72,6 +73,28 @@ def test_exported_ssp_runs_in_other_masters_as_exported(master, n, fmu_dir, tmp_
     differences = masters.largest_difference(cosim("front_steer", n, fmu_dir), theirs)
     assert max(differences.values()) < 1.0, differences
     assert theirs["Y"][-1] > 15.0  # the left-then-right turn happened there too
+
+
+def test_libcosim_ecco_runs_the_held_force_export_on_its_power_bonds(fmu_dir, tmp_path):
+    """Exported without the forces' law, every wheel force and its hub velocity is a power bond that
+    libcosim's error-controlled ECCO algorithm steps on; its trajectory is within 1 % of ours."""
+    from orchestrator.apps.scenario import load_scenario
+
+    from .third_party import masters
+
+    scenario = load_scenario(SCENARIO_DIR / "front_steer.toml", n_wheels=6)
+    ssp = export_ssp(scenario, tmp_path / "held.ssp", fmu_dir=fmu_dir, force_law=False)
+    with zipfile.ZipFile(ssp) as z:
+        ssd = z.read("SystemStructure.ssd").decode()
+    assert 'startConnector="Fx"' in ssd and "law." not in ssd
+    try:
+        theirs = masters.libcosim_ecco(ssp, scenario.duration, tolerance=1e-2)
+    except masters.NotInstalled as exc:
+        pytest.skip(f"libcosimpy cannot run here: {exc}")
+    steps = np.diff(theirs["time"])
+    assert theirs["steps"] < scenario.duration / 0.005 and steps.max() > 2 * steps.min()  # its own variable steps
+    differences = masters.largest_difference(cosim("front_steer", 6, fmu_dir), theirs)
+    assert max(differences.values()) < 1.0, differences
 
 
 def test_ssp_archive_structure(fmu_dir, tmp_path):
@@ -96,10 +119,10 @@ def test_ssp_archive_structure(fmu_dir, tmp_path):
     assert experiment.get("stopTime") == "30.0"
     params = {p.get("name"): p[0].get("value") for p in chassis_ssv.iter() if p.tag.endswith("}Parameter")}
     assert params["n_wheels"] == "8" and float(params["vx0"]) == pytest.approx(10 / 3.6)
-    # the schedules as Real (and Integer) table parameters, which every tool sets, not the String form
+    # the schedules as Real table parameters, which every tool sets, not the String form
     driver = {p.get("name"): p[0] for p in driver_ssv.iter() if p.tag.endswith("}Parameter")}
-    assert "schedule" not in driver and driver["table.points"].tag.endswith("}Integer")
-    points = int(driver["table.points"].get("value"))
+    assert "schedule" not in driver and all(v.tag.endswith("}Real") for v in driver.values())
+    points = int(float(driver["table.points"].get("value")))
     steer = [[float(driver[f"table.wheel{i}.steer[{k}]"].get("value")) for k in range(1, points + 1)] for i in range(1, 9)]
     assert steer[0] == steer[1] and steer[-1] == [-v for v in steer[0]] and max(steer[0]) == pytest.approx(np.radians(5))
     connectors = {c.get("name"): c for c in components[1].iter() if c.tag.endswith("}Connector")}

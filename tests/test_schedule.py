@@ -80,7 +80,8 @@ def test_what_the_table_cannot_hold_stays_a_json_schedule(why, program):
 
 
 @pytest.mark.parametrize("change, message", [
-    ({"table.points": TABLE_POINTS + 1}, r"table\.points = 17: expected 1 to 16"),
+    ({"table.points": TABLE_POINTS + 1}, r"table\.points = 17: expected a whole number 1 to 16"),
+    ({"table.points": 2.5}, r"table\.points = 2\.5: expected a whole number"),
     ({"table.wheel2.steer_interpolation": 2}, r"table\.wheel2\.steer_interpolation = 2: expected 0 \(held\) or 1 \(linear\)"),
     ({"table.time[3]": -1.0}, r"table\.time\[3\] = -1\.0: expected a finite time, not before the one ahead of it"),
     ({"table.wheel3.steer[2]": float("nan")}, r"table\.wheel3\.steer\[1\.\.9\]: schedule times and values must be finite"),
