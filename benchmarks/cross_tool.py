@@ -3,7 +3,9 @@
     taskset -c 0 python benchmarks/cross_tool.py [--wheels 6 8] [--out runs/cross_tool]
 
 Exports ``scenarios/front_steer.toml`` for each wheel count, runs it with our master and with
-every other master installed here (libcosim through libcosimpy, Ecos through ecospy), and
+every other master installed here (libcosim through libcosimpy, Ecos through ecospy, OMSimulator
+built by ``benchmarks/build_omsimulator.sh`` with ``$ROVER_COSIM_OMSIMULATOR`` set to its install
+prefix, CoFmuPy in a venv of its own named by ``$ROVER_COSIM_COFMUPY_PYTHON``), and
 checks every built FMU with FMPy's validation and, when ``fmuCheck.linux64`` is on PATH, the
 FMI Compliance Checker. A tool that is not installed is reported as not run, never as passed.
 Prints a Markdown table (tool, version, what was run, result, wall time). Pin it to one core:
@@ -14,7 +16,9 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
+import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -39,6 +43,22 @@ def version(package: str) -> str:
         return "not installed"
 
 
+def omsimulator_version() -> str:
+    prefix = os.environ.get(masters.OMSIMULATOR_ENV)
+    if not prefix:
+        return version("OMSimulator")
+    return f"built from sources ({prefix})"
+
+
+def cofmupy_version() -> str:
+    try:
+        python = masters.cofmupy_python()
+    except masters.NotInstalled:
+        return "not installed"
+    run = subprocess.run([python, "-c", "import importlib.metadata as m; print(m.version('cofmupy'))"], capture_output=True, text=True)
+    return run.stdout.strip() or "unknown"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--wheels", type=int, nargs="+", default=[6, 8])
@@ -59,20 +79,25 @@ def main() -> None:
         from orchestrator.cosim.results import RunResult
 
         ours = RunResult.from_file(out / f"ours_{n}w" / "results.csv")
-        for label, package, run in (("libcosim (libcosimpy)", "libcosimpy", masters.libcosim), ("Ecos (ecospy)", "ecospy", masters.ecos)):
-            what = f"the exported SSP as it is, front_steer, {n} wheels"
+        for label, package, run, how in (
+            ("libcosim (libcosimpy)", version("libcosimpy"), masters.libcosim, "the exported SSP as it is"),
+            ("Ecos (ecospy)", version("ecospy"), masters.ecos, "the exported SSP as it is"),
+            ("OMSimulator (Python API)", omsimulator_version(), masters.omsimulator, "the exported SSP as it is"),
+            ("CoFmuPy", cofmupy_version(), masters.cofmupy, "a configuration made from the exported SSP"),
+        ):
+            what = f"{how}, front_steer, {n} wheels"
             t0 = time.perf_counter()
             try:
                 theirs = run(ssp, scenario.step_size, scenario.duration)
             except masters.NotInstalled as exc:
-                rows.append((label, version(package), what, f"not run: {exc}", ""))
+                rows.append((label, package, what, f"not run: {exc}", ""))
                 continue
             except Exception as exc:  # a master that fails is a result too
-                rows.append((label, version(package), what, f"failed: {type(exc).__name__}: {exc}", ""))
+                rows.append((label, package, what, f"failed: {type(exc).__name__}: {exc}", ""))
                 continue
             wall = time.perf_counter() - t0
             d = masters.largest_difference(ours, theirs)
-            rows.append((label, version(package), what, "within " + ", ".join(f"{k} {v:.3f} %" for k, v in d.items()) + " of range",
+            rows.append((label, package, what, "within " + ", ".join(f"{k} {v:.3f} %" for k, v in d.items()) + " of range",
                          f"{wall:.2f} s"))
     problems = {}
     from fmpy.validation import validate_fmu
@@ -88,9 +113,6 @@ def main() -> None:
         verdicts = {name: next(c for c in check_fmu(fmu_dir / f"{name}.fmu") if c.name == "FMI Compliance Checker") for name in FMUS}
         failed = [f"{k}: {v.reason}" for k, v in verdicts.items() if v.status == FAIL]
         rows.append(("FMI Compliance Checker", Path(fcc).name, "fmuCheck on every FMU", "; ".join(failed) or "0 warnings, 0 errors", ""))
-    for label, probe in (("OMSimulator", "OMSimulator"), ("CoFmuPy", "cofmupy")):
-        installed = shutil.which(probe) is not None or version(probe.lower()) != "not installed"
-        rows.append((label, version(probe.lower()), "the exported SSP", "not run: not automated here" if installed else "not run: not installed", ""))
     print("| tool | version | what was run | result | wall time |")
     print("|---|---|---|---|---|")
     for row in rows:

@@ -54,12 +54,14 @@ def test_check_fails_cleanly_on_corrupted_and_foreign_fmus(tmp_path, fmu_dir):
     assert main(["check", str(erroring)]) == 1
 
 
-@pytest.mark.parametrize("master", ["libcosim", "ecos", "omsimulator"])
+@pytest.mark.parametrize("master", ["libcosim", "ecos", "omsimulator", "cofmupy"])
 @pytest.mark.parametrize("n", [6, pytest.param(8, marks=pytest.mark.slow)])
 def test_exported_ssp_runs_in_other_masters_as_exported(master, n, fmu_dir, tmp_path):
-    """libcosim (libcosimpy), Ecos (ecospy) and OMSimulator (built from its sources by
-    benchmarks/build_omsimulator.sh, else skipped) run the exported front steering as it is, within
-    1 % of ours on X, Y, yaw."""
+    """libcosim (libcosimpy), Ecos (ecospy), OMSimulator (built from its sources by
+    benchmarks/build_omsimulator.sh) and CoFmuPy (in a venv of its own: $ROVER_COSIM_COFMUPY_PYTHON)
+    run the exported front steering, within 1 % of ours on X, Y, yaw; those not here are skipped.
+    The first three as exported; CoFmuPy reads no SSP (tests/third_party/masters.py says how its
+    configuration is made)."""
     from orchestrator.apps.scenario import load_scenario
 
     from .third_party import masters
