@@ -154,23 +154,25 @@ def test_a_c_host_runs_the_wheel_fmu_through_host_run(fmu_dir, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["Chassis", "WheelSuspension", "DriverSchedule", "Terrain", "SuspensionController"])
-def test_wrong_type_access_through_the_raw_api_never_crashes(name, fmu_dir):
-    """Every getter and setter with every wrong type and an unknown value reference: the process
-    survives, each call is logged as an error naming the variable, and the unit refuses its next
-    step (fmi2Discard). pythonfmu 0.7.0 gives Python no way to return fmi2Error itself: the calls
-    return fmi2OK (README, In other FMI tools)."""
+def test_wrong_type_access_through_the_raw_api_returns_error(name, fmu_dir):
+    """Every getter and setter with every wrong type and an unknown value reference, through the
+    raw C API: each call returns fmi2Error and is logged once, naming the variable; the process
+    survives and the unit steps on (nothing was changed). The FMU's type guard answers them
+    (fmu_common/fmi2_guard.c, compiled by build-fmus on Linux)."""
     import json
     import subprocess
     import sys
 
+    with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
+        assert f"binaries/linux64/{name}_pythonfmu.so" in z.namelist()  # the guard in front of pythonfmu's binary
     run = subprocess.run([sys.executable, "-m", "tests.third_party.misuse", str(fmu_dir / f"{name}.fmu")], capture_output=True, text=True,
                          cwd=Path(__file__).resolve().parent.parent, timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
     rows = [json.loads(line) for line in run.stdout.splitlines()]
     calls, step = rows[:-1], rows[-1]
-    assert len(calls) >= 12 and step == {"call": "fmi2DoStep", "status": 2}
+    assert len(calls) >= 12 and step == {"call": "fmi2DoStep", "status": 0}
     for row in calls:
-        assert row["status"] == 0 and len(row["logged"]) == 1, row
+        assert row["status"] == 3 and len(row["logged"]) == 1, row  # fmi2Error
         expected = "is no variable of this FMU" if row["variable"] == "<unknown>" else f"'{row['variable']}' is of type {row['type']}"
         assert row["call"] in row["logged"][0] and expected in row["logged"][0], row
 

@@ -10,6 +10,10 @@ complete:
   UnitDefinitions, descriptions, ``initial`` attributes, ModelStructure with
   the true output dependencies and InitialUnknowns, and a GUID derived from
   the same digest (the same source gives the same GUID);
+- on Linux with a C compiler, the FMI 2.0 binary is a small type guard
+  (``fmu_common/fmi2_guard.c``) in front of pythonfmu's, which answers a get
+  or set of the wrong type or of an unknown value reference with fmi2Error
+  (pythonfmu has no way for Python to return it);
 - the archive is written with fixed timestamps, so rebuilding the same
   source gives byte-identical FMUs.
 """
@@ -18,7 +22,10 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import os
 import re
+import shutil
+import subprocess
 import sys
 import tempfile
 import uuid
@@ -37,6 +44,8 @@ PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu", "ter
 _ROOT = Path(__file__).resolve().parents[2]
 _GUID_NAMESPACE = uuid.UUID("5b0c8f5e-8a2a-4f57-9a55-2f0f3c1d7e11")
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
+_GUARD_SOURCE = _ROOT / "fmu_common" / "fmi2_guard.c"
+_GUARD_TYPES = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S", "Enumeration": "I"}
 
 @dataclass(frozen=True)
 class UnitKind:
@@ -76,7 +85,7 @@ def source_digest(kind: UnitKind, fmi_version: int = 2) -> str:
     """Digest of everything that goes into the FMU's behaviour."""
     h = hashlib.sha256()
     h.update(f"{kind.model_identifier} {_builder_version(fmi_version)}\n".encode())
-    for path in _sources(kind):
+    for path in [*_sources(kind), *((_GUARD_SOURCE,) if fmi_version == 2 else ())]:
         h.update(path.relative_to(_ROOT).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
@@ -166,6 +175,8 @@ def _finish(raw: Path, target: Path, kind: UnitKind, digest: str, fmi_version: i
         entries = {info.filename: src.read(info) for info in src.infolist() if not info.is_dir()}
     complete = complete_model_description if fmi_version == 2 else complete_model_description3
     entries["modelDescription.xml"] = complete(entries["modelDescription.xml"], _ports_of(kind), kind, digest)
+    if fmi_version == 2:
+        _guard(entries, kind.model_identifier)
     tmp_target = target.with_suffix(".fmu.part")
     with zipfile.ZipFile(tmp_target, "w", compression=zipfile.ZIP_DEFLATED) as dst:
         for name in sorted(entries):
@@ -174,6 +185,33 @@ def _finish(raw: Path, target: Path, kind: UnitKind, digest: str, fmi_version: i
             info.external_attr = 0o644 << 16
             dst.writestr(info, entries[name])
     tmp_target.replace(target)
+
+
+def _guard(entries: dict[str, bytes], model_identifier: str) -> None:
+    """Put the type guard in front of pythonfmu's Linux binary (renamed ``<id>_pythonfmu.so``);
+    without Linux or a C compiler the FMU keeps pythonfmu's binary alone, and says so."""
+    binary = f"binaries/linux64/{model_identifier}.so"
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if binary not in entries or not sys.platform.startswith("linux") or compiler is None:
+        print(f"build-fmus: {model_identifier}: no type guard (needs Linux and a C compiler): a wrong-type access is"
+              " logged and refuses the next step instead of returning fmi2Error", file=sys.stderr)
+        return
+    import fmpy
+
+    root = ET.fromstring(entries["modelDescription.xml"])
+    variables = sorted((int(v.get("valueReference")), _GUARD_TYPES[v[0].tag], v.get("name")) for v in root.iter("ScalarVariable"))
+    table = ",\n".join(f'    {{{vr}u, \'{t}\', "{name.replace(chr(92), chr(92) * 2).replace(chr(34), chr(92) + chr(34))}"}}'
+                       for vr, t, name in variables)
+    with tempfile.TemporaryDirectory(prefix="rover_fmu_guard_") as tmp:
+        (Path(tmp) / "guard_variables.h").write_text(f"static const GuardVariable VARIABLES[] = {{\n{table}\n}};\n")
+        out = Path(tmp) / "guard.so"
+        run = subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-std=c99", f"-DMODEL_IDENTIFIER={model_identifier}", f"-I{tmp}",
+                              f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(_GUARD_SOURCE), "-o", str(out), "-ldl"],
+                             capture_output=True, text=True)
+        if run.returncode != 0:
+            raise RuntimeError(f"build-fmus: {model_identifier}: compiling {_GUARD_SOURCE.name} failed:\n{run.stderr}")
+        entries[f"binaries/linux64/{model_identifier}_pythonfmu.so"] = entries[binary]
+        entries[binary] = out.read_bytes()
 
 
 def _stamp(root: ET.Element, token: str, digest: str, tool: str) -> None:
