@@ -73,10 +73,10 @@ def main() -> None:
         scenario = load_scenario(ROOT / "scenarios" / "front_steer.toml", n_wheels=n)
         ssp = export_ssp(scenario, out / f"front_steer_{n}w.ssp", fmu_dir=fmu_dir)
         t0 = time.perf_counter()
-        ours = run_scenario(scenario, out / f"ours_{n}w", fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None).result
+        outcome = run_scenario(scenario, out / f"ours_{n}w", fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None)
         wall = time.perf_counter() - t0
         rows.append(("rover-cosim (ours)", version("rover-cosim"),
-                     f"front_steer, {n} wheels, 30 s, default step control ({ours.metadata['steps']} steps)", "the reference row",
+                     f"front_steer, {n} wheels, 30 s, default step control ({outcome.summary['steps']} steps)", "the reference row",
                      f"{wall:.2f} s"))
         from orchestrator.cosim.results import RunResult
 

@@ -79,6 +79,7 @@ class WheelSuspension(PortSlave):
         # the forces' law: the sensitivity and the hub velocity it was taken at, at the end of the last step
         # (None: at the inputs set last), and (F0_x, F0_y, *sensitivity) at the other inputs set since, a cache
         self._taken: tuple[HubSensitivity, tuple[float, float]] | None = None
+        self._taken_at = None  # (inputs, parameters, outputs) where the law was taken, a cache for its intercept
         self._law = None
         super().__init__(**kwargs)
 
@@ -133,6 +134,7 @@ class WheelSuspension(PortSlave):
         self._out = None
         if self._history is None:
             self._taken = None
+            self._taken_at = None
         if not velocity or self._history is None:
             self._law = None
 
@@ -155,8 +157,10 @@ class WheelSuspension(PortSlave):
 
     def _take_law(self, h: float) -> None:
         """Take the sensitivity over a step ``h`` [s] at the current state and inputs."""
-        d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, self._outputs())
+        out = self._outputs()
+        d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, out)
         self._taken = (d, (self._inputs[_HUB_VX], self._inputs[_HUB_VY]))
+        self._taken_at = (tuple(self._inputs), self.params, out)
         self._law = None
 
     def _law_now(self) -> tuple[float, ...]:
@@ -169,7 +173,11 @@ class WheelSuspension(PortSlave):
         d, (vx, vy) = self._taken
         out = self._outputs()
         if (vx, vy) != (self._inputs[_HUB_VX], self._inputs[_HUB_VY]):
-            out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs)._replace(hub_vx=vx, hub_vy=vy), self._patch)
+            at = WheelInputs(*self._inputs)._replace(hub_vx=vx, hub_vy=vy)
+            if self._taken_at is not None and self._taken_at[0] == at and self._taken_at[1] is self.params:
+                out = self._taken_at[2]  # only the hub velocity was set since: the forces the law was taken at
+            else:
+                out = outputs(self.params, self._current_state(), at, self._patch)
         return (out.Fx - d.dFx_dvx * vx - d.dFx_dvy * vy, out.Fy - d.dFy_dvx * vx - d.dFy_dvy * vy, *d)
 
     def _outputs(self):
@@ -181,6 +189,7 @@ class WheelSuspension(PortSlave):
         self._state = initial_state(self.params, self._values["omega0"])
         self._out = None
         self._taken = None
+        self._taken_at = None
         self._law = None
 
     def step(self, current_time: float, step_size: float) -> bool:
@@ -217,6 +226,7 @@ class WheelSuspension(PortSlave):
         self._inputs = list(values["inputs"])
         taken = values["taken"]
         self._taken = None if taken is None else (HubSensitivity(*taken[0]), tuple(taken[1]))
+        self._taken_at = None
         self._law = None
         self._patch = None
         self._out = None
