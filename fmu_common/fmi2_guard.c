@@ -284,27 +284,14 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 
 fmi2Status fmi2CancelStep(fmi2Component c) { GUARD(c); return lib.CancelStep(g->inner); }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    GUARD(c);
-    return lib.GetStatus(g->inner, s, value);
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    GUARD(c);
-    return lib.GetRealStatus(g->inner, s, value);
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    GUARD(c);
-    return lib.GetIntegerStatus(g->inner, s, value);
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    GUARD(c);
-    return lib.GetBooleanStatus(g->inner, s, value);
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    GUARD(c);
-    return lib.GetStringStatus(g->inner, s, value);
-}
+#define STATUS(Kind, ValueType)                                                             \
+    fmi2Status fmi2Get##Kind(fmi2Component c, const fmi2StatusKind s, ValueType *value) {  \
+        GUARD(c);                                                                           \
+        return lib.Get##Kind(g->inner, s, value);                                           \
+    }
+STATUS(Status, fmi2Status)
+STATUS(RealStatus, fmi2Real)
+STATUS(IntegerStatus, fmi2Integer)
+STATUS(BooleanStatus, fmi2Boolean)
+STATUS(StringStatus, fmi2String)
+#undef STATUS
