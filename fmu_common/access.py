@@ -61,7 +61,9 @@ class PortAccess:
     # value reference is logged with status Error, naming the variable; getters
     # return NaN, 0, False or "", setters change nothing, and the unit
     # refuses its next step (do_step returns False: Discard), which the
-    # master reports. ``call`` is the FMI function's name.
+    # master reports. ``call`` is the FMI function's name. In an FMI 2.0 FMU
+    # built on Linux a wrong type or value reference never gets here: the C
+    # type guard in front of pythonfmu (fmi2_guard.c) answers it with fmi2Error.
     def _typed(self, call: str, kind: str, vrs: list[int]) -> bool:
         """Whether every value reference in ``vrs`` is a variable of type ``kind``; logs the others."""
         if self._by_type[kind].issuperset(vrs):
