@@ -248,3 +248,21 @@ def test_initial_unknowns_list_their_true_dependencies(name, fmu_dir):
     assert initial.keys() == stepping.keys()
     for index, deps in initial.items():
         assert deps == stepping[index] | parameters
+
+
+def test_without_a_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so(fmu_dir, monkeypatch, capsys):
+    """No C compiler at build time: no type guard (the Python units' own check remains), one line saying so."""
+    from orchestrator.tools import build
+
+    with zipfile.ZipFile(fmu_dir / "Chassis.fmu") as z:
+        entries = {name: z.read(name) for name in z.namelist()}
+    pythonfmu_binary = entries.pop("binaries/linux64/Chassis_pythonfmu.so")
+    entries["binaries/linux64/Chassis.so"] = pythonfmu_binary
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(build.shutil, "which", lambda name: None)
+    build._guard(entries, "Chassis")
+    assert entries["binaries/linux64/Chassis.so"] == pythonfmu_binary and "binaries/linux64/Chassis_pythonfmu.so" not in entries
+    assert "Chassis: no type guard (needs Linux and a C compiler)" in capsys.readouterr().err
+    monkeypatch.setenv("CC", "false")  # a compiler that fails: the build stops, saying why
+    with pytest.raises(RuntimeError, match="compiling fmi2_guard.c failed"):
+        build._guard(entries, "Chassis")
