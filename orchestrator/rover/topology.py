@@ -245,6 +245,7 @@ def _driver_parameters(spec: SystemSpec, unit_spec, fmu: FmuFile, inputs: DriveI
                                 side=() if yaw is None else yaw.side, path=path,
                                 speed_along_wheels=speed is not None and speed.along_wheels)
     values: dict[str, object] = {"schedule": schedule}
+    # read back from the JSON, so that the table plays exactly what the String form would
     table = tabulate(decode_schedules(schedule)) if spec.schedule_table else None
     if table is not None and all(unit_spec.mapping(name).variable in fmu.variables for name in table):
         values = dict(table)  # tools that cannot set a String parameter read these

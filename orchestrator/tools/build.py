@@ -198,12 +198,8 @@ def _guard(entries: dict[str, bytes], model_identifier: str) -> None:
         return
     import fmpy
 
-    root = ET.fromstring(entries["modelDescription.xml"])
-    variables = sorted((int(v.get("valueReference")), _GUARD_TYPES[v[0].tag], v.get("name")) for v in root.iter("ScalarVariable"))
-    table = ",\n".join(f'    {{{vr}u, \'{t}\', "{name.replace(chr(92), chr(92) * 2).replace(chr(34), chr(92) + chr(34))}"}}'
-                       for vr, t, name in variables)
     with tempfile.TemporaryDirectory(prefix="rover_fmu_guard_") as tmp:
-        (Path(tmp) / "guard_variables.h").write_text(f"static const GuardVariable VARIABLES[] = {{\n{table}\n}};\n")
+        (Path(tmp) / "guard_variables.h").write_text(_guard_table(entries["modelDescription.xml"]))
         out = Path(tmp) / "guard.so"
         run = subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-std=c99", f"-DMODEL_IDENTIFIER={model_identifier}", f"-I{tmp}",
                               f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(_GUARD_SOURCE), "-o", str(out), "-ldl"],
@@ -212,6 +208,17 @@ def _guard(entries: dict[str, bytes], model_identifier: str) -> None:
             raise RuntimeError(f"build-fmus: {model_identifier}: compiling {_GUARD_SOURCE.name} failed:\n{run.stderr}")
         entries[f"binaries/linux64/{model_identifier}_pythonfmu.so"] = entries[binary]
         entries[binary] = out.read_bytes()
+
+
+def _guard_table(model_description: bytes) -> str:
+    """guard_variables.h: every variable's (value reference, type letter, name), sorted by value reference."""
+    root = ET.fromstring(model_description)
+    variables = sorted((int(v.get("valueReference")), _GUARD_TYPES[v[0].tag], v.get("name")) for v in root.iter("ScalarVariable"))
+    rows = []
+    for vr, letter, name in variables:
+        quoted = name.replace("\\", "\\\\").replace('"', '\\"')
+        rows.append(f"    {{{vr}u, '{letter}', \"{quoted}\"}}")
+    return "static const GuardVariable VARIABLES[] = {\n" + ",\n".join(rows) + "\n};\n"
 
 
 def _stamp(root: ET.Element, token: str, digest: str, tool: str) -> None:
