@@ -24,7 +24,8 @@ class PortAccess:
     ERROR: Any = None
     vector_outputs: tuple[str, ...] = ()  # names of the values output_values() returns, in its order
 
-    def output_values(self) -> tuple[Any, ...]:
+    def output_values(self, places: list[int]) -> tuple[Any, ...]:
+        """The values of ``vector_outputs``, of which those at ``places`` are asked for (the others may be left 0)."""
         raise NotImplementedError
 
     def _index(self, types: list[str]) -> None:
@@ -87,7 +88,7 @@ class PortAccess:
             if self._vector_place is not None:
                 places = [self._vector_place[vr] for vr in vrs]
                 if min(places, default=-1) >= 0:
-                    values = self.output_values()
+                    values = self.output_values(places)
                     return [values[i] for i in places]
             return [getters[vr]() for vr in vrs]
         except Exception as exc:

@@ -116,3 +116,46 @@ def test_bearing_factor_moduli_option():
     phi = math.radians(35)
     assert derived.K_c == pytest.approx((48.09 - math.tan(phi)) * math.cos(phi) ** 2)
     assert derived.K_gamma == pytest.approx((2 * 33.27 / math.tan(phi) + 1) * math.cos(phi) ** 2)
+
+
+def _traction_values(patch, rim_speed, v_xw, v_yw):
+    tr = traction(patch, rim_speed, v_xw, v_yw, SOIL, 0.01)
+    return tr.Fx_gross, tr.Fy_gross, tr.slip_angle
+
+
+def test_traction_partials_are_its_derivatives_driving_braking_backwards_creeping_and_sliding():
+    import random
+
+    rng = random.Random(7)
+    patch = contact(static_operating_point(wheel_unit_defaults(6)).wheel_load, 0.5, 0.4, SOIL)
+    cases = [(2.9, 2.7, 0.05), (2.0, 2.7, -0.3), (-2.1, -2.0, 0.02), (0.013, 0.012, 3e-4), (0.004, 0.0, 0.006), (3.0, 0.02, 0.0)]
+    for _ in range(400):
+        v = rng.choice([rng.uniform(-3.0, 3.0), rng.uniform(-0.03, 0.03)])
+        cases.append((rng.choice([v * rng.uniform(0.5, 1.6), rng.uniform(-4.0, 4.0)]), v, rng.choice([rng.uniform(-0.6, 0.6), rng.uniform(-0.02, 0.02)])))
+    for rim, vx, vy in cases:
+        d = soil.traction_partials(patch, rim, vx, vy, SOIL, 0.01)
+        step = 1e-7 * max(abs(rim), abs(vx), 0.01)
+        expected = []
+        for axis in range(3):
+            up, down = [rim, vx, vy], [rim, vx, vy]
+            up[axis] += step
+            down[axis] -= step
+            expected.append([(a - b) / (2 * step) for a, b in zip(_traction_values(patch, *up), _traction_values(patch, *down))])
+        got = [(d.dFx_drim, d.dFy_drim, 0.0), (d.dFx_dvx, d.dFy_dvx, d.dalpha_dvx), (d.dFx_dvy, d.dFy_dvy, d.dalpha_dvy)]
+        rounding = [4e-16 * abs(value) / step for value in _traction_values(patch, rim, vx, vy)]  # of the central differences
+        for axis in range(3):
+            for k in range(3):
+                assert abs(got[axis][k] - expected[axis][k]) <= 1e-6 * abs(expected[axis][k]) + rounding[k], (rim, vx, vy, axis, k)
+
+
+@pytest.mark.parametrize("rim, vx", [(2.0, 0.0), (0.0, 0.5), (-2.0, 0.0), (0.005, -0.005), (0.01, 0.0), (0.0, 0.01)])
+def test_at_a_kink_the_traction_partials_are_those_of_an_increase(rim, vx):
+    # a wheel spinning on a standing hub (s = 1), a locked wheel (s = -1), |r w| = |v|, s = 1 where |r w| = v_eps (an increase clips)
+    patch = contact(static_operating_point(wheel_unit_defaults(6)).wheel_load, 0.5, 0.4, SOIL)
+    d = soil.traction_partials(patch, rim, vx, 0.0, SOIL, 0.01)
+    step = 1e-9
+    base = _traction_values(patch, rim, vx, 0.0)
+    by_rim = (_traction_values(patch, rim + step, vx, 0.0)[0] - base[0]) / step
+    by_vx = (_traction_values(patch, rim, vx + step, 0.0)[0] - base[0]) / step
+    assert d.dFx_drim == pytest.approx(by_rim, rel=1e-4, abs=1e-3)
+    assert d.dFx_dvx == pytest.approx(by_vx, rel=1e-4, abs=1e-3)

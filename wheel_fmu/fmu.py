@@ -35,6 +35,7 @@ from fmu_common.slave import PortSlave
 
 from .ports import LAW_NAMES, PORTS, ground_soil, params_from_values
 from .unit import (
+    FORCE_INPUTS,
     INPUT_NAMES,
     OUTPUT_NAMES,
     HubSensitivity,
@@ -49,6 +50,7 @@ from .unit import (
     normal_gravity,
     outputs,
     suspension_damping,
+    suspension_force,
 )
 
 _GROUND_GRAVITY = INPUT_NAMES.index("ground_gravity")
@@ -56,6 +58,9 @@ _DAMPING = INPUT_NAMES.index("damping")
 _HUB_VX = INPUT_NAMES.index("hub_vx")
 _HUB_VY = INPUT_NAMES.index("hub_vy")
 _NO_LAW = (0.0,) * len(LAW_NAMES)
+_FORCE_OTHERS = tuple(INPUT_NAMES.index(name) for name in FORCE_INPUTS if name not in ("hub_vx", "hub_vy"))
+_FZ = OUTPUT_NAMES.index("Fz")
+_N_OUTPUTS = len(OUTPUT_NAMES)
 
 
 class WheelSuspension(PortSlave):
@@ -79,14 +84,14 @@ class WheelSuspension(PortSlave):
         # the forces' law: the sensitivity and the hub velocity it was taken at, at the end of the last step
         # (None: at the inputs set last), and (F0_x, F0_y, *sensitivity) at the other inputs set since, a cache
         self._taken: tuple[HubSensitivity, tuple[float, float]] | None = None
-        self._taken_at = None  # (inputs, parameters, outputs) where the law was taken, a cache for its intercept
+        self._taken_at = None  # (the other inputs of the forces, parameters, outputs) where the law was taken, a cache
         self._law = None
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
         if port.causality == "output":
             index = self.vector_outputs.index(port.name)
-            return lambda: self.output_values()[index]
+            return lambda: self.output_values((index,))[index]
         name = port.name
         if name == "ground_gravity":
             return lambda: normal_gravity(self.params, WheelInputs(*self._inputs))
@@ -150,17 +155,27 @@ class WheelSuspension(PortSlave):
     def _current_state(self) -> WheelState:
         return self._state if self._state is not None else initial_state(self.params, self._values["omega0"])
 
-    def output_values(self):
+    def output_values(self, places: tuple[int, ...] | list[int]) -> tuple[float, ...]:
+        law = self._law_values() if max(places) >= _N_OUTPUTS else _NO_LAW
+        if self._out is None and all(i == _FZ or i >= _N_OUTPUTS for i in places):
+            # what a master reads every step: the suspension force and the law, no traction
+            head = [0.0] * _N_OUTPUTS
+            z_u, vz_u = self._current_state()[:2]
+            head[_FZ] = suspension_force(self.params, WheelInputs(*self._inputs), z_u, vz_u)
+            return (*head, *law)
+        return (*self._outputs(), *law)
+
+    def _law_values(self) -> tuple[float, ...]:
         if self._law is None:
             self._law = self._law_now()
-        return (*self._outputs(), *self._law)
+        return self._law
 
     def _take_law(self, h: float) -> None:
         """Take the sensitivity over a step ``h`` [s] at the current state and inputs."""
         out = self._outputs()
         d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, out)
         self._taken = (d, (self._inputs[_HUB_VX], self._inputs[_HUB_VY]))
-        self._taken_at = (tuple(self._inputs), self.params, out)
+        self._taken_at = (self._force_others(), self.params, out)
         self._law = None
 
     def _law_now(self) -> tuple[float, ...]:
@@ -171,14 +186,19 @@ class WheelSuspension(PortSlave):
         if self._taken is None:
             self._take_law(0.0)
         d, (vx, vy) = self._taken
-        out = self._outputs()
-        if (vx, vy) != (self._inputs[_HUB_VX], self._inputs[_HUB_VY]):
-            at = WheelInputs(*self._inputs)._replace(hub_vx=vx, hub_vy=vy)
-            if self._taken_at is not None and self._taken_at[0] == at and self._taken_at[1] is self.params:
-                out = self._taken_at[2]  # only the hub velocity was set since: the forces the law was taken at
-            else:
-                out = outputs(self.params, self._current_state(), at, self._patch)
+        taken_at = self._taken_at
+        if taken_at is not None and taken_at[0] == self._force_others() and taken_at[1] is self.params:
+            out = taken_at[2]  # nothing the forces depend on but the hub velocity was set since
+        elif (vx, vy) == (self._inputs[_HUB_VX], self._inputs[_HUB_VY]):
+            out = self._outputs()
+        else:
+            out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs)._replace(hub_vx=vx, hub_vy=vy), self._patch)
         return (out.Fx - d.dFx_dvx * vx - d.dFx_dvy * vy, out.Fy - d.dFy_dvx * vx - d.dFy_dvy * vy, *d)
+
+    def _force_others(self) -> tuple[float, ...]:
+        """The inputs the forces depend on besides the hub velocity, as set now."""
+        inputs = self._inputs
+        return tuple(inputs[i] for i in _FORCE_OTHERS)
 
     def _outputs(self):
         if self._out is None:

@@ -13,12 +13,12 @@ from fmu_common.ports import Port
 from fmu_common.soil_ports import SOIL_FIELDS
 
 from .soil import Soil
-from .unit import INPUT_NAMES, OUTPUT_NAMES, SENSITIVITY_NAMES, SOIL_MODELS, WheelUnitParams, wheel_unit_defaults
+from .unit import FORCE_INPUTS, INPUT_NAMES, OUTPUT_NAMES, SENSITIVITY_NAMES, SOIL_MODELS, WheelUnitParams, wheel_unit_defaults
 from .wong_reece import WongReece
 
 _DEFAULTS = wheel_unit_defaults(6)
 
-_FORCE_DEPS = ("hub_vx", "hub_vy", "steer", "terrain_z")
+_FORCE_DEPS = FORCE_INPUTS
 _SLIP_DEPS = ("hub_vx", "hub_vy", "steer")
 _LOAD_DEPS = ("terrain_z",)
 

@@ -263,3 +263,71 @@ def Fx_gross_and_derivative(
     djtot = length * (s - (1.0 - s) * t * t) / root if root > 0.0 else length
     dF_ds = C * (dg * djtot * j_x + g * length)
     return C * g * j_x, dF_ds * ds
+
+
+def slip_ratio_partials(rim_speed: float, v_xw: float, v_eps: float) -> tuple[float, float]:
+    """(ds/d(r w), ds/dv_xw) of :func:`slip_ratio`, each as the value increases (the side a
+    forward difference sees where the slip has a kink or is clipped at +-1)."""
+    a_rim, a_v = abs(rim_speed), abs(v_xw)
+    denominator = max(a_rim, a_v, v_eps)
+    if a_rim > a_v and a_rim > v_eps:  # s = (r w - v) / |r w|
+        by_rim, by_v = v_xw / (rim_speed * a_rim), -1.0 / a_rim
+    elif a_v > a_rim and a_v > v_eps:  # s = (r w - v) / |v|
+        by_rim, by_v = 1.0 / a_v, -rim_speed / (v_xw * a_v)
+    else:
+        by_rim, by_v = 1.0 / denominator, -1.0 / denominator
+    s = (rim_speed - v_xw) / denominator
+    if s > 1.0 or s < -1.0:
+        return 0.0, 0.0
+    if s == 1.0:  # clipped on the way up
+        return min(by_rim, 0.0), min(by_v, 0.0)
+    if s == -1.0:
+        return max(by_rim, 0.0), max(by_v, 0.0)
+    return by_rim, by_v
+
+
+class TractionPartials(NamedTuple):
+    """Derivatives of :func:`traction`'s F_x,gross, F_y,gross [N s/m] and slip angle [s/m] in the
+    rim speed r w and the wheel-frame hub velocity (v_xw, v_yw), at a fixed contact."""
+
+    dFx_drim: float
+    dFx_dvx: float
+    dFx_dvy: float
+    dFy_drim: float
+    dFy_dvx: float
+    dFy_dvy: float
+    dalpha_dvx: float
+    dalpha_dvy: float
+
+
+def traction_partials(patch: Contact, rim_speed: float, v_xw: float, v_yw: float, soil: Soil, v_eps: float) -> TractionPartials:
+    """The derivatives of :func:`traction` (each as its variable increases, see :func:`slip_ratio_partials`)."""
+    s_by_rim, s_by_v = slip_ratio_partials(rim_speed, v_xw, v_eps)
+    a_v = abs(v_xw)
+    reach = max(a_v, v_eps)
+    t = -v_yw / reach
+    t_by_vx = v_yw / (v_xw * a_v) if a_v > v_eps else 0.0  # d(-v_yw / |v_xw|) / dv_xw
+    t_by_vy = -1.0 / reach
+    to_alpha = 1.0 / (1.0 + t * t)
+    length = patch.contact_length
+    if length <= 0.0:
+        return TractionPartials(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t_by_vx * to_alpha, t_by_vy * to_alpha)
+    s = slip_ratio(rim_speed, v_xw, v_eps)
+    j_x = s * length
+    j_y = (1.0 - s) * length * t
+    j_tot = math.hypot(j_x, j_y)
+    K = soil.shear_modulus
+    C = patch.shear_capacity
+    g = shear_bracket_per_length(j_tot, K)
+    dg = _shear_bracket_per_length_derivative(j_tot, K) / j_tot if j_tot > 0.0 else 0.0  # g'(j) / j: at j = 0 it meets j_x = j_y = 0
+
+    def forces(ds: float, dt: float) -> tuple[float, float]:
+        dj_x = length * ds
+        dj_y = length * ((1.0 - s) * dt - t * ds)
+        common = dg * (j_x * dj_x + j_y * dj_y)  # g'(j) dj
+        return C * (common * j_x + g * dj_x), C * (common * j_y + g * dj_y)
+
+    fx_rim, fy_rim = forces(s_by_rim, 0.0)
+    fx_vx, fy_vx = forces(s_by_v, t_by_vx)
+    fx_vy, fy_vy = forces(0.0, t_by_vy)
+    return TractionPartials(fx_rim, fx_vx, fx_vy, fy_rim, fy_vx, fy_vy, t_by_vx * to_alpha, t_by_vy * to_alpha)

@@ -28,6 +28,7 @@ from .soil import (
     slip_ratio,
     slip_ratio_derivative,
     traction,
+    traction_partials,
 )
 from .transient import (
     resistance_damping,
@@ -157,6 +158,7 @@ class WheelOutputs(NamedTuple):
 
 OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields
 INPUT_NAMES: tuple[str, ...] = WheelInputs._fields
+FORCE_INPUTS: tuple[str, ...] = ("hub_vx", "hub_vy", "steer", "terrain_z")  # the inputs Fx and Fy depend on, besides the state
 
 
 def linearised_soil_stiffness(wheel_load: float, wheel_sinkage: float, soil: Soil) -> float:
@@ -402,33 +404,75 @@ def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float,
     spin equilibrium, and over a step the mean is 1 - (1 - e^-kh)/(kh) of the
     way (at rest k ~ 3e4 1/s: nearly all of it; rolling at 10 km/h ~60 1/s).
     The transient model's forces follow the shear states, so only their
-    direct dependence on the hub velocity counts. Forward differences of
-    :func:`outputs`; ``out`` is ``outputs(p, x, u, patch)`` when at hand.
+    direct dependence on the hub velocity counts. §3's soil has its derivatives
+    in closed form (:func:`~wheel_fmu.soil.traction_partials`); the other models
+    take forward differences of :func:`outputs`. Where the forces have a kink,
+    the derivative is the one on the side of an increase. ``out`` is
+    ``outputs(p, x, u, patch)`` when at hand.
     """
     if out is None:
         out = outputs(p, x, u, patch)
     if out.wheel_load <= 0.0:
         return _NO_SENSITIVITY
+    if p.soil_model == "thesis" and not p.transient_slip:
+        fixed, by_spin, gross_by_v, gross_spin = _closed_form_partials(p, x, u, patch, out)
+    else:
+        fixed, by_spin, gross_by_v, gross_spin = _difference_partials(p, x, u, patch, out)
+    d = list(fixed)
+    rate = p.wheel_radius * gross_spin / p.spin_inertia * h if by_spin is not None else 0.0
+    if rate > 1e-9:
+        share = 1.0 - (1.0 - math.exp(-rate)) / rate if rate > 1e-4 else 0.5 * rate
+        shift_vx = -gross_by_v[0] / gross_spin  # d w_eq / d v
+        shift_vy = -gross_by_v[1] / gross_spin
+        fx_spin = share * by_spin[0]
+        fy_spin = share * by_spin[1]
+        d[0] += fx_spin * shift_vx
+        d[1] += fx_spin * shift_vy
+        d[2] += fy_spin * shift_vx
+        d[3] += fy_spin * shift_vy
+    return HubSensitivity(*d)
+
+
+_Partials = tuple[tuple[float, float, float, float], "tuple[float, float] | None", tuple[float, float], float]
+
+
+def _closed_form_partials(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None, out: WheelOutputs) -> _Partials:
+    """(d(Fx, Fy)/d(hub_vx, hub_vy) at a fixed spin, d(Fx, Fy)/dw, dF_x,gross/d(hub_vx, hub_vy), dF_x,gross/dw)
+    of the steady model on §3's soil, in closed form. The body-frame forces are the wheel frame's
+    turned by the steering angle, F = R F_w, and v_w = R^T v: their derivative is R A R^T."""
+    if patch is None or patch.wheel_load != out.wheel_load:
+        patch = contact(out.wheel_load, p.wheel_radius, p.wheel_width, p.soil)
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    r, v_eps = p.wheel_radius, p.v_eps
+    d = traction_partials(patch, r * x.omega, v_xw, v_yw, p.soil, v_eps)
+    rb = patch.bulldozing_resistance
+    sin_a, cos_a = math.sin(out.slip_angle), math.cos(out.slip_angle)
+    direction = math.tanh(v_xw / v_eps)
+    # wheel frame, rows fx_w, fy_w (Eq. 3.24-3.25), columns v_xw, v_yw
+    a11 = d.dFx_dvx + rb * sin_a * d.dalpha_dvx * direction - (patch.compaction_resistance + rb * cos_a) * (1.0 - direction * direction) / v_eps
+    a12 = d.dFx_dvy + rb * sin_a * d.dalpha_dvy * direction
+    a21 = d.dFy_dvx + rb * cos_a * d.dalpha_dvx
+    a22 = d.dFy_dvy + rb * cos_a * d.dalpha_dvy
+    c, s = math.cos(u.steer), math.sin(u.steer)
+    b11, b12, b21, b22 = a11 * c - a12 * s, a11 * s + a12 * c, a21 * c - a22 * s, a21 * s + a22 * c  # A R^T
+    fixed = (c * b11 - s * b21, c * b12 - s * b22, s * b11 + c * b21, s * b12 + c * b22)
+    by_spin = (r * (c * d.dFx_drim - s * d.dFy_drim), r * (s * d.dFx_drim + c * d.dFy_drim))
+    return fixed, by_spin, (d.dFx_dvx * c - d.dFx_dvy * s, d.dFx_dvx * s + d.dFx_dvy * c), r * d.dFx_drim
+
+
+def _difference_partials(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None, out: WheelOutputs) -> _Partials:
+    """What :func:`_closed_form_partials` gives, by forward differences of :func:`outputs` (the spin's
+    part None for the transient model, whose forces follow their shear states)."""
     scale = _PERTURBATION * max(abs(u.hub_vx), abs(u.hub_vy), abs(p.wheel_radius * x.omega), p.v_eps)
     at_vx = outputs(p, x, u._replace(hub_vx=u.hub_vx + scale), patch)
     at_vy = outputs(p, x, u._replace(hub_vy=u.hub_vy + scale), patch)
-    d = [(at_vx.Fx - out.Fx) / scale, (at_vy.Fx - out.Fx) / scale, (at_vx.Fy - out.Fy) / scale, (at_vy.Fy - out.Fy) / scale]
-    if not p.transient_slip:
-        spin = scale / p.wheel_radius
-        at_spin = outputs(p, x._replace(omega=x.omega + spin), u, patch)
-        gross_spin = (at_spin.Fx_gross - out.Fx_gross) / spin
-        rate = p.wheel_radius * gross_spin / p.spin_inertia * h
-        if rate > 1e-9:
-            share = 1.0 - (1.0 - math.exp(-rate)) / rate if rate > 1e-4 else 0.5 * rate
-            shift_vx = -(at_vx.Fx_gross - out.Fx_gross) / scale / gross_spin  # d w_eq / d v
-            shift_vy = -(at_vy.Fx_gross - out.Fx_gross) / scale / gross_spin
-            fx_spin = share * (at_spin.Fx - out.Fx) / spin
-            fy_spin = share * (at_spin.Fy - out.Fy) / spin
-            d[0] += fx_spin * shift_vx
-            d[1] += fx_spin * shift_vy
-            d[2] += fy_spin * shift_vx
-            d[3] += fy_spin * shift_vy
-    return HubSensitivity(*d)
+    fixed = ((at_vx.Fx - out.Fx) / scale, (at_vy.Fx - out.Fx) / scale, (at_vx.Fy - out.Fy) / scale, (at_vy.Fy - out.Fy) / scale)
+    gross_by_v = ((at_vx.Fx_gross - out.Fx_gross) / scale, (at_vy.Fx_gross - out.Fx_gross) / scale)
+    if p.transient_slip:
+        return fixed, None, gross_by_v, 0.0
+    spin = scale / p.wheel_radius
+    at_spin = outputs(p, x._replace(omega=x.omega + spin), u, patch)
+    return fixed, ((at_spin.Fx - out.Fx) / spin, (at_spin.Fy - out.Fy) / spin), gross_by_v, (at_spin.Fx_gross - out.Fx_gross) / spin
 
 
 def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutputs | None = None) -> tuple[float, ...]:
