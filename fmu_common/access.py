@@ -23,9 +23,14 @@ class PortAccess:
     ports: list[Port] = []
     ERROR: Any = None
     vector_outputs: tuple[str, ...] = ()  # names of the values output_values() returns, in its order
+    vector_inputs: tuple[str, ...] = ()  # names of the inputs set_inputs() takes by their place in it
 
     def output_values(self, places: list[int]) -> tuple[Any, ...]:
         """The values of ``vector_outputs``, of which those at ``places`` are asked for (the others may be left 0)."""
+        raise NotImplementedError
+
+    def set_inputs(self, places: list[int], values: list[Any]) -> None:
+        """Set the ``vector_inputs`` at ``places`` to ``values``, in one call."""
         raise NotImplementedError
 
     def _index(self, types: list[str]) -> None:
@@ -40,6 +45,8 @@ class PortAccess:
         # are read by their place in it, not each through its getter
         place = {name: i for i, name in enumerate(self.vector_outputs)}
         self._vector_place = [place.get(v.name, -1) for v in self.vars.values()] if place else None
+        place = {name: i for i, name in enumerate(self.vector_inputs)}  # likewise inputs set together
+        self._vector_input_place = [place.get(v.name, -1) for v in self.vars.values()] if place else None
         held = {p.name for p in self.ports if p.causality != "output"}  # what an FMU state holds besides the internals
         self._state_getters = [(v.name, v.getter) for v in self.vars.values() if v.name in held]
         self._state_setters = {v.name: v.setter for v in self.vars.values() if v.name in held}
@@ -100,6 +107,11 @@ class PortAccess:
             return  # a call naming a wrong variable changes nothing
         setters = self._setters
         try:
+            if self._vector_input_place is not None:
+                places = [self._vector_input_place[vr] for vr in vrs]
+                if min(places, default=-1) >= 0:
+                    self.set_inputs(places, values)
+                    return
             for vr, value in zip(vrs, values):
                 setters[vr](value)
         except Exception as exc:

@@ -48,7 +48,8 @@ def test_bracket_is_continuous_across_the_series_switch_and_tends_to_one():
 def test_bracket_per_length_derivative_against_finite_difference():
     K = 0.018
     for j in (1e-5, 5e-4, 1e-3, 0.01, 0.1):
-        d = soil._shear_bracket_per_length_derivative(j, K)
+        g, d = soil._shear_bracket_per_length_and_derivative(j, K)
+        assert g == soil.shear_bracket_per_length(j, K)
         h = j * 1e-5
         fd = (soil.shear_bracket_per_length(j + h, K) - soil.shear_bracket_per_length(j - h, K)) / (2 * h)
         assert d == pytest.approx(fd, rel=1e-5)
@@ -123,7 +124,7 @@ def _traction_values(patch, rim_speed, v_xw, v_yw):
     return tr.Fx_gross, tr.Fy_gross, tr.slip_angle
 
 
-def test_traction_partials_are_its_derivatives_driving_braking_backwards_creeping_and_sliding():
+def test_traction_and_its_partials_driving_braking_backwards_creeping_and_sliding():
     import random
 
     rng = random.Random(7)
@@ -133,7 +134,8 @@ def test_traction_partials_are_its_derivatives_driving_braking_backwards_creepin
         v = rng.choice([rng.uniform(-3.0, 3.0), rng.uniform(-0.03, 0.03)])
         cases.append((rng.choice([v * rng.uniform(0.5, 1.6), rng.uniform(-4.0, 4.0)]), v, rng.choice([rng.uniform(-0.6, 0.6), rng.uniform(-0.02, 0.02)])))
     for rim, vx, vy in cases:
-        d = soil.traction_partials(patch, rim, vx, vy, SOIL, 0.01)
+        tr, d = soil.traction_and_partials(patch, rim, vx, vy, SOIL, 0.01)
+        assert tr == traction(patch, rim, vx, vy, SOIL, 0.01)  # the same traction as the one without its derivatives
         step = 1e-7 * max(abs(rim), abs(vx), 0.01)
         expected = []
         for axis in range(3):
@@ -152,7 +154,7 @@ def test_traction_partials_are_its_derivatives_driving_braking_backwards_creepin
 def test_at_a_kink_the_traction_partials_are_those_of_an_increase(rim, vx):
     # a wheel spinning on a standing hub (s = 1), a locked wheel (s = -1), |r w| = |v|, s = 1 where |r w| = v_eps (an increase clips)
     patch = contact(static_operating_point(wheel_unit_defaults(6)).wheel_load, 0.5, 0.4, SOIL)
-    d = soil.traction_partials(patch, rim, vx, 0.0, SOIL, 0.01)
+    d = soil.traction_and_partials(patch, rim, vx, 0.0, SOIL, 0.01)[1]
     step = 1e-9
     base = _traction_values(patch, rim, vx, 0.0)
     by_rim = (_traction_values(patch, rim + step, vx, 0.0)[0] - base[0]) / step

@@ -27,6 +27,7 @@ other inputs (steering, terrain) as they are set.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import replace
 from typing import Any
 
@@ -44,11 +45,11 @@ from .unit import (
     WheelUnitParams,
     advance,
     hub_acceleration,
-    hub_sensitivity,
     hub_velocity_path,
     initial_state,
     normal_gravity,
     outputs,
+    outputs_and_sensitivity,
     suspension_damping,
     suspension_force,
 )
@@ -58,9 +59,11 @@ _DAMPING = INPUT_NAMES.index("damping")
 _HUB_VX = INPUT_NAMES.index("hub_vx")
 _HUB_VY = INPUT_NAMES.index("hub_vy")
 _NO_LAW = (0.0,) * len(LAW_NAMES)
-_FORCE_OTHERS = tuple(INPUT_NAMES.index(name) for name in FORCE_INPUTS if name not in ("hub_vx", "hub_vy"))
-_FZ = OUTPUT_NAMES.index("Fz")
+_HUB_VELOCITY = frozenset((_HUB_VX, _HUB_VY))
+_force_others = operator.itemgetter(*(INPUT_NAMES.index(name) for name in FORCE_INPUTS if name not in ("hub_vx", "hub_vy")))
 _N_OUTPUTS = len(OUTPUT_NAMES)
+_FZ = OUTPUT_NAMES.index("Fz")
+_FZ_AND_LAW = frozenset((_FZ, *range(_N_OUTPUTS, _N_OUTPUTS + len(LAW_NAMES))))
 
 
 class WheelSuspension(PortSlave):
@@ -69,6 +72,7 @@ class WheelSuspension(PortSlave):
     description = "Wheel-suspension unit of a lunar rover: 2-DOF quarter car, wheel spin, Bekker/Janosi-Hanamoto soil (SPEC §3)"
     ports = PORTS
     vector_outputs = (*OUTPUT_NAMES, *LAW_NAMES)
+    vector_inputs = INPUT_NAMES
 
     def __init__(self, **kwargs: Any) -> None:
         self._values = {p.name: p.start for p in PORTS if p.causality != "output"}
@@ -84,7 +88,8 @@ class WheelSuspension(PortSlave):
         # the forces' law: the sensitivity and the hub velocity it was taken at, at the end of the last step
         # (None: at the inputs set last), and (F0_x, F0_y, *sensitivity) at the other inputs set since, a cache
         self._taken: tuple[HubSensitivity, tuple[float, float]] | None = None
-        self._taken_at = None  # (the other inputs of the forces, parameters, outputs) where the law was taken, a cache
+        # (the inputs the forces depend on besides the hub velocity, parameters, outputs) where the law was taken, a cache
+        self._taken_at = None
         self._law = None
         super().__init__(**kwargs)
 
@@ -114,14 +119,7 @@ class WheelSuspension(PortSlave):
             return set_ground
         if port.causality == "input":
             index = INPUT_NAMES.index(name)
-            velocity = index in (_HUB_VX, _HUB_VY)
-
-            def set_input(value: float) -> None:
-                self._values[name] = value
-                self._inputs[index] = value
-                self._changed(velocity)
-
-            return set_input
+            return lambda value: self.set_inputs([index], [value])
         if port.causality == "parameter":
 
             def set_parameter(value: float) -> None:
@@ -132,6 +130,13 @@ class WheelSuspension(PortSlave):
 
             return set_parameter
         return None
+
+    def set_inputs(self, places: list[int], values: list[float]) -> None:
+        inputs, named = self._inputs, self._values
+        for i, value in zip(places, values):
+            inputs[i] = value
+            named[INPUT_NAMES[i]] = value
+        self._changed(_HUB_VELOCITY.issuperset(places))
 
     def _changed(self, velocity: bool = False) -> None:
         """An input or parameter was set: the outputs follow; so does the law, but for a hub
@@ -157,7 +162,7 @@ class WheelSuspension(PortSlave):
 
     def output_values(self, places: tuple[int, ...] | list[int]) -> tuple[float, ...]:
         law = self._law_values() if max(places) >= _N_OUTPUTS else _NO_LAW
-        if self._out is None and all(i == _FZ or i >= _N_OUTPUTS for i in places):
+        if self._out is None and _FZ_AND_LAW.issuperset(places):
             # what a master reads every step: the suspension force and the law, no traction
             head = [0.0] * _N_OUTPUTS
             z_u, vz_u = self._current_state()[:2]
@@ -172,10 +177,10 @@ class WheelSuspension(PortSlave):
 
     def _take_law(self, h: float) -> None:
         """Take the sensitivity over a step ``h`` [s] at the current state and inputs."""
-        out = self._outputs()
-        d = hub_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch, out)
+        out, d = outputs_and_sensitivity(self.params, self._current_state(), WheelInputs(*self._inputs), h, self._patch)
+        self._out = out
         self._taken = (d, (self._inputs[_HUB_VX], self._inputs[_HUB_VY]))
-        self._taken_at = (self._force_others(), self.params, out)
+        self._taken_at = (_force_others(self._inputs), self.params, out)
         self._law = None
 
     def _law_now(self) -> tuple[float, ...]:
@@ -187,18 +192,13 @@ class WheelSuspension(PortSlave):
             self._take_law(0.0)
         d, (vx, vy) = self._taken
         taken_at = self._taken_at
-        if taken_at is not None and taken_at[0] == self._force_others() and taken_at[1] is self.params:
+        if taken_at is not None and taken_at[0] == _force_others(self._inputs) and taken_at[1] is self.params:
             out = taken_at[2]  # nothing the forces depend on but the hub velocity was set since
         elif (vx, vy) == (self._inputs[_HUB_VX], self._inputs[_HUB_VY]):
             out = self._outputs()
         else:
             out = outputs(self.params, self._current_state(), WheelInputs(*self._inputs)._replace(hub_vx=vx, hub_vy=vy), self._patch)
         return (out.Fx - d.dFx_dvx * vx - d.dFx_dvy * vy, out.Fy - d.dFy_dvx * vx - d.dFy_dvy * vy, *d)
-
-    def _force_others(self) -> tuple[float, ...]:
-        """The inputs the forces depend on besides the hub velocity, as set now."""
-        inputs = self._inputs
-        return tuple(inputs[i] for i in _FORCE_OTHERS)
 
     def _outputs(self):
         if self._out is None:

@@ -163,17 +163,18 @@ def shear_bracket_per_length(shear_displacement: float, shear_modulus: float) ->
     return (1.0 + math.expm1(-x) / x) / shear_displacement
 
 
-def _shear_bracket_per_length_derivative(shear_displacement: float, shear_modulus: float) -> float:
-    """d/dj of :func:`shear_bracket_per_length` [1/m^2]."""
+def _shear_bracket_per_length_and_derivative(shear_displacement: float, shear_modulus: float) -> tuple[float, float]:
+    """(:func:`shear_bracket_per_length`, its derivative in j [1/m^2]) in one pass."""
     K = shear_modulus
     x = shear_displacement / K
     if x < _SERIES_LIMIT:
-        series = -1.0 / 6.0 + x * (2.0 / 24.0 + x * (-3.0 / 120.0 + x * (4.0 / 720.0 + x * (-5.0 / 5040.0))))
-        return series / (K * K)
+        series = 0.5 + x * (-1.0 / 6.0 + x * (1.0 / 24.0 + x * (-1.0 / 120.0 + x * (1.0 / 720.0 + x * (-1.0 / 5040.0)))))
+        slope = -1.0 / 6.0 + x * (2.0 / 24.0 + x * (-3.0 / 120.0 + x * (4.0 / 720.0 + x * (-5.0 / 5040.0))))
+        return series / K, slope / (K * K)
     # g(j) = 1/j + K (e^(-x) - 1)/j^2  ->  g' = -1/j^2 - e^(-x)/j^2 - 2K(e^(-x) - 1)/j^3
     j = shear_displacement
     em1 = math.expm1(-x)
-    return (-2.0 - em1) / (j * j) - 2.0 * K * em1 / (j * j * j)
+    return (1.0 + em1 / x) / j, (-2.0 - em1) / (j * j) - 2.0 * K * em1 / (j * j * j)
 
 
 def slip_ratio(rim_speed: float, v_xw: float, v_eps: float) -> float:
@@ -184,18 +185,6 @@ def slip_ratio(rim_speed: float, v_xw: float, v_eps: float) -> float:
     """
     s = (rim_speed - v_xw) / max(abs(rim_speed), abs(v_xw), v_eps)
     return -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)
-
-
-def slip_ratio_derivative(rim_speed: float, v_xw: float, v_eps: float) -> float:
-    """ds/d(r w) of :func:`slip_ratio` (one-sided where it has a kink)."""
-    denominator = max(abs(rim_speed), abs(v_xw), v_eps)
-    s = (rim_speed - v_xw) / denominator
-    if s <= -1.0 or s >= 1.0:
-        return 0.0
-    if denominator == abs(rim_speed) and abs(rim_speed) > abs(v_xw) and abs(rim_speed) > v_eps:
-        # s = (r w - v)/|r w|: d s/d(r w) = v sign(r w) / (r w)^2
-        return v_xw / (rim_speed * rim_speed) * (1.0 if rim_speed > 0.0 else -1.0)
-    return 1.0 / denominator
 
 
 def slip_angle(v_xw: float, v_yw: float, v_eps: float) -> float:
@@ -248,16 +237,14 @@ def Fx_gross_and_derivative(
     length = patch.contact_length
     if length <= 0.0:
         return 0.0, 0.0
-    s = slip_ratio(rim_speed, v_xw, v_eps)
-    ds = slip_ratio_derivative(rim_speed, v_xw, v_eps)
+    s, ds, _ = slip_ratio_and_partials(rim_speed, v_xw, v_eps)
     t = -v_yw / max(abs(v_xw), v_eps)
     K = soil.shear_modulus
     C = patch.shear_capacity
     j_x = s * length
     j_y = (1.0 - s) * length * t
     j_tot = math.hypot(j_x, j_y)
-    g = shear_bracket_per_length(j_tot, K)
-    dg = _shear_bracket_per_length_derivative(j_tot, K)
+    g, dg = _shear_bracket_per_length_and_derivative(j_tot, K)
     # d j_tot / ds = l (s - (1-s) t^2) / sqrt(s^2 + (1-s)^2 t^2)
     root = math.hypot(s, (1.0 - s) * t)
     djtot = length * (s - (1.0 - s) * t * t) / root if root > 0.0 else length
@@ -265,9 +252,9 @@ def Fx_gross_and_derivative(
     return C * g * j_x, dF_ds * ds
 
 
-def slip_ratio_partials(rim_speed: float, v_xw: float, v_eps: float) -> tuple[float, float]:
-    """(ds/d(r w), ds/dv_xw) of :func:`slip_ratio`, each as the value increases (the side a
-    forward difference sees where the slip has a kink or is clipped at +-1)."""
+def slip_ratio_and_partials(rim_speed: float, v_xw: float, v_eps: float) -> tuple[float, float, float]:
+    """(:func:`slip_ratio`, ds/d(r w), ds/dv_xw), the derivatives each as its value increases (the
+    side a forward difference sees where the slip has a kink or is clipped at +-1)."""
     a_rim, a_v = abs(rim_speed), abs(v_xw)
     denominator = max(a_rim, a_v, v_eps)
     if a_rim > a_v and a_rim > v_eps:  # s = (r w - v) / |r w|
@@ -277,13 +264,15 @@ def slip_ratio_partials(rim_speed: float, v_xw: float, v_eps: float) -> tuple[fl
     else:
         by_rim, by_v = 1.0 / denominator, -1.0 / denominator
     s = (rim_speed - v_xw) / denominator
-    if s > 1.0 or s < -1.0:
-        return 0.0, 0.0
+    if s > 1.0:
+        return 1.0, 0.0, 0.0
+    if s < -1.0:
+        return -1.0, 0.0, 0.0
     if s == 1.0:  # clipped on the way up
-        return min(by_rim, 0.0), min(by_v, 0.0)
+        return s, min(by_rim, 0.0), min(by_v, 0.0)
     if s == -1.0:
-        return max(by_rim, 0.0), max(by_v, 0.0)
-    return by_rim, by_v
+        return s, max(by_rim, 0.0), max(by_v, 0.0)
+    return s, by_rim, by_v
 
 
 class TractionPartials(NamedTuple):
@@ -300,34 +289,37 @@ class TractionPartials(NamedTuple):
     dalpha_dvy: float
 
 
-def traction_partials(patch: Contact, rim_speed: float, v_xw: float, v_yw: float, soil: Soil, v_eps: float) -> TractionPartials:
-    """The derivatives of :func:`traction` (each as its variable increases, see :func:`slip_ratio_partials`)."""
-    s_by_rim, s_by_v = slip_ratio_partials(rim_speed, v_xw, v_eps)
+def traction_and_partials(patch: Contact, rim_speed: float, v_xw: float, v_yw: float, soil: Soil,
+                          v_eps: float) -> tuple[Traction, TractionPartials]:
+    """:func:`traction` and its derivatives, in one pass (each derivative as its variable increases,
+    see :func:`slip_ratio_and_partials`)."""
+    s, s_by_rim, s_by_v = slip_ratio_and_partials(rim_speed, v_xw, v_eps)
     a_v = abs(v_xw)
     reach = max(a_v, v_eps)
     t = -v_yw / reach
+    alpha = math.atan(t)
     t_by_vx = v_yw / (v_xw * a_v) if a_v > v_eps else 0.0  # d(-v_yw / |v_xw|) / dv_xw
     t_by_vy = -1.0 / reach
     to_alpha = 1.0 / (1.0 + t * t)
     length = patch.contact_length
     if length <= 0.0:
-        return TractionPartials(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t_by_vx * to_alpha, t_by_vy * to_alpha)
-    s = slip_ratio(rim_speed, v_xw, v_eps)
+        return Traction(s, alpha, 0.0, 0.0, 0.0), TractionPartials(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t_by_vx * to_alpha, t_by_vy * to_alpha)
     j_x = s * length
     j_y = (1.0 - s) * length * t
     j_tot = math.hypot(j_x, j_y)
-    K = soil.shear_modulus
     C = patch.shear_capacity
-    g = shear_bracket_per_length(j_tot, K)
-    dg = _shear_bracket_per_length_derivative(j_tot, K) / j_tot if j_tot > 0.0 else 0.0  # g'(j) / j: at j = 0 it meets j_x = j_y = 0
+    g, dg = _shear_bracket_per_length_and_derivative(j_tot, soil.shear_modulus)
+    scale = C * g
+    dg = dg / j_tot if j_tot > 0.0 else 0.0  # g'(j) / j: at j = 0 it meets j_x = j_y = 0
+    # F = C g(j) (j_x, j_y) with dj_x = l ds, dj_y = l ((1 - s) dt - t ds)
+    fx_rim, fy_rim = _shear_force_change(C, g, dg, j_x, j_y, length * s_by_rim, -length * t * s_by_rim)
+    fx_vx, fy_vx = _shear_force_change(C, g, dg, j_x, j_y, length * s_by_v, length * ((1.0 - s) * t_by_vx - t * s_by_v))
+    fx_vy, fy_vy = _shear_force_change(C, g, dg, j_x, j_y, 0.0, length * (1.0 - s) * t_by_vy)
+    return (Traction(s, alpha, scale * j_tot, scale * j_x, scale * j_y),
+            TractionPartials(fx_rim, fx_vx, fx_vy, fy_rim, fy_vx, fy_vy, t_by_vx * to_alpha, t_by_vy * to_alpha))
 
-    def forces(ds: float, dt: float) -> tuple[float, float]:
-        dj_x = length * ds
-        dj_y = length * ((1.0 - s) * dt - t * ds)
-        common = dg * (j_x * dj_x + j_y * dj_y)  # g'(j) dj
-        return C * (common * j_x + g * dj_x), C * (common * j_y + g * dj_y)
 
-    fx_rim, fy_rim = forces(s_by_rim, 0.0)
-    fx_vx, fy_vx = forces(s_by_v, t_by_vx)
-    fx_vy, fy_vy = forces(0.0, t_by_vy)
-    return TractionPartials(fx_rim, fx_vx, fx_vy, fy_rim, fy_vx, fy_vy, t_by_vx * to_alpha, t_by_vy * to_alpha)
+def _shear_force_change(C: float, g: float, dg_per_j: float, j_x: float, j_y: float, dj_x: float, dj_y: float) -> tuple[float, float]:
+    """The change of C g(j) (j_x, j_y) for a change (dj_x, dj_y) of the shear displacements; ``dg_per_j`` is g'(j) / j."""
+    common = dg_per_j * (j_x * dj_x + j_y * dj_y)  # g'(j) dj
+    return C * (common * j_x + g * dj_x), C * (common * j_y + g * dj_y)

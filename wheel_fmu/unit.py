@@ -26,9 +26,9 @@ from .soil import (
     sinkage,
     slip_angle,
     slip_ratio,
-    slip_ratio_derivative,
+    slip_ratio_and_partials,
     traction,
-    traction_partials,
+    traction_and_partials,
 )
 from .transient import (
     resistance_damping,
@@ -284,7 +284,7 @@ def _wong_reece_forces(p: WheelUnitParams, load: float, rim_speed: float, v_xw: 
     moving = max(abs(rim_speed), abs(v_xw)) / v_eps
     still = 1.0 - math.tanh(moving)
     r = p.wheel_radius
-    slope = dtorque * slip_ratio_derivative(rim_speed, v_xw, v_eps)
+    slope = dtorque * slip_ratio_and_partials(rim_speed, v_xw, v_eps)[1]
     if moving < 20.0 and abs(rim_speed) >= abs(v_xw):  # d still / d(r w), where V is the rim speed
         slope += rolling * still * (2.0 - still) / v_eps * (1.0 if rim_speed >= 0.0 else -1.0) * sign  # tanh' = 1 - tanh^2
     torque -= rolling * still
@@ -345,14 +345,13 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     is this state's.
     """
     z_u, vz_u, omega, shear_x, shear_y, sigma = x
-    hub_vx, hub_vy, steer, terrain_z = u.hub_vx, u.hub_vy, u.steer, u.terrain_z
     fz = suspension_force(p, u, z_u, vz_u)
-    load = wheel_load(p, terrain_z, z_u)
+    load = wheel_load(p, u.terrain_z, z_u)
     if p.soil_model == "wong_reece":
         return _wong_reece_outputs(p, x, u, fz, load)
     if patch is None or patch.wheel_load != load:
         patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
-    v_xw, v_yw = to_wheel_frame(hub_vx, hub_vy, steer)
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     rim_speed = p.wheel_radius * omega
     if p.transient_slip:
         rates = shear_rates(rim_speed, v_xw, v_yw, shear_x, shear_y, patch.contact_length, p.v_eps)
@@ -364,13 +363,18 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     else:
         tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
         fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
-    fx, fy = to_body_frame(fx_w, fy_w, steer)
+    return _assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer)
+
+
+def _assembled_outputs(x: WheelState, fz: float, patch: Contact, tr: Traction, fx_w: float, fy_w: float, steer: float) -> WheelOutputs:
+    """The outputs from the wheel-frame forces, turned into the body frame by the steering angle."""
     rc = patch.compaction_resistance
     rb = patch.bulldozing_resistance
+    fx, fy = to_body_frame(fx_w, fy_w, steer)
     return WheelOutputs(
-        fx, fy, fz, patch.wheel_load, patch.sinkage, tr.slip, tr.slip_angle, omega,
+        fx, fy, fz, patch.wheel_load, patch.sinkage, tr.slip, tr.slip_angle, x[2],
         tr.gross_traction, tr.Fx_gross, tr.Fy_gross, fx_w, fy_w, rc, rb,
-        tr.gross_traction - rc - rb, z_u, patch.contact_length, vz_u,
+        tr.gross_traction - rc - rb, x[0], patch.contact_length, x[1],
     )
 
 
@@ -388,8 +392,7 @@ _NO_SENSITIVITY = HubSensitivity(0.0, 0.0, 0.0, 0.0)
 _PERTURBATION = 1e-7  # of the speed scale max(|v|, |r w|, v_eps), for the forward differences
 
 
-def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, patch: Contact | None = None,
-                    out: WheelOutputs | None = None) -> HubSensitivity:
+def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float, patch: Contact | None = None) -> HubSensitivity:
     """d(Fx, Fy)/d(hub_vx, hub_vy) of the unit at ``x`` under ``u``, averaged over a step ``h`` [s].
 
     A chassis that applies the forces' linear law F = F0 + D v_hub within its
@@ -405,19 +408,55 @@ def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float,
     way (at rest k ~ 3e4 1/s: nearly all of it; rolling at 10 km/h ~60 1/s).
     The transient model's forces follow the shear states, so only their
     direct dependence on the hub velocity counts. §3's soil has its derivatives
-    in closed form (:func:`~wheel_fmu.soil.traction_partials`); the other models
+    in closed form (:func:`~wheel_fmu.soil.traction_and_partials`); the other models
     take forward differences of :func:`outputs`. Where the forces have a kink,
-    the derivative is the one on the side of an increase. ``out`` is
-    ``outputs(p, x, u, patch)`` when at hand.
+    the derivative is the one on the side of an increase.
     """
-    if out is None:
+    return outputs_and_sensitivity(p, x, u, h, patch)[1]
+
+
+def outputs_and_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float,
+                            patch: Contact | None = None) -> tuple[WheelOutputs, HubSensitivity]:
+    """:func:`outputs` and :func:`hub_sensitivity` at once (for §3's steady model, one pass of the traction)."""
+    if p.soil_model != "thesis" or p.transient_slip:
         out = outputs(p, x, u, patch)
-    if out.wheel_load <= 0.0:
-        return _NO_SENSITIVITY
-    if p.soil_model == "thesis" and not p.transient_slip:
-        fixed, by_spin, gross_by_v, gross_spin = _closed_form_partials(p, x, u, patch, out)
-    else:
-        fixed, by_spin, gross_by_v, gross_spin = _difference_partials(p, x, u, patch, out)
+        if out.wheel_load <= 0.0:
+            return out, _NO_SENSITIVITY
+        return out, _relaxed(p, h, *_difference_partials(p, x, u, patch, out))
+    z_u, vz_u, omega = x[0], x[1], x[2]
+    fz = suspension_force(p, u, z_u, vz_u)
+    load = wheel_load(p, u.terrain_z, z_u)
+    if patch is None or patch.wheel_load != load:
+        patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
+    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+    r, v_eps = p.wheel_radius, p.v_eps
+    tr, d = traction_and_partials(patch, r * omega, v_xw, v_yw, p.soil, v_eps)
+    fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, v_eps)
+    out = _assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer)
+    if load <= 0.0:
+        return out, _NO_SENSITIVITY
+    # the wheel frame's derivatives A, rows fx_w, fy_w (Eq. 3.24-3.25), columns v_xw, v_yw; the body-frame
+    # forces are those turned by the steering angle, F = R F_w, and v_w = R^T v: their derivative is R A R^T
+    rb = patch.bulldozing_resistance
+    sin_a, cos_a = math.sin(tr.slip_angle), math.cos(tr.slip_angle)
+    direction = math.tanh(v_xw / v_eps)
+    a11 = d.dFx_dvx + rb * sin_a * d.dalpha_dvx * direction - (patch.compaction_resistance + rb * cos_a) * (1.0 - direction * direction) / v_eps
+    a12 = d.dFx_dvy + rb * sin_a * d.dalpha_dvy * direction
+    a21 = d.dFy_dvx + rb * cos_a * d.dalpha_dvx
+    a22 = d.dFy_dvy + rb * cos_a * d.dalpha_dvy
+    c, s = math.cos(u.steer), math.sin(u.steer)
+    b11, b12, b21, b22 = a11 * c - a12 * s, a11 * s + a12 * c, a21 * c - a22 * s, a21 * s + a22 * c  # A R^T
+    fixed = (c * b11 - s * b21, c * b12 - s * b22, s * b11 + c * b21, s * b12 + c * b22)
+    by_spin = (r * (c * d.dFx_drim - s * d.dFy_drim), r * (s * d.dFx_drim + c * d.dFy_drim))
+    gross_by_v = (d.dFx_dvx * c - d.dFx_dvy * s, d.dFx_dvx * s + d.dFx_dvy * c)
+    return out, _relaxed(p, h, fixed, by_spin, gross_by_v, r * d.dFx_drim)
+
+
+def _relaxed(p: WheelUnitParams, h: float, fixed: tuple[float, float, float, float], by_spin: tuple[float, float] | None,
+             gross_by_v: tuple[float, float], gross_spin: float) -> HubSensitivity:
+    """The sensitivity over a step ``h`` from the forces' derivatives at a fixed spin ``fixed``, in the
+    spin ``by_spin`` (None: the forces do not follow the spin's relaxation), and F_x,gross's in the hub
+    velocity ``gross_by_v`` and the spin ``gross_spin`` (see :func:`hub_sensitivity`)."""
     d = list(fixed)
     rate = p.wheel_radius * gross_spin / p.spin_inertia * h if by_spin is not None else 0.0
     if rate > 1e-9:
@@ -433,36 +472,10 @@ def hub_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: float,
     return HubSensitivity(*d)
 
 
-_Partials = tuple[tuple[float, float, float, float], "tuple[float, float] | None", tuple[float, float], float]
-
-
-def _closed_form_partials(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None, out: WheelOutputs) -> _Partials:
-    """(d(Fx, Fy)/d(hub_vx, hub_vy) at a fixed spin, d(Fx, Fy)/dw, dF_x,gross/d(hub_vx, hub_vy), dF_x,gross/dw)
-    of the steady model on §3's soil, in closed form. The body-frame forces are the wheel frame's
-    turned by the steering angle, F = R F_w, and v_w = R^T v: their derivative is R A R^T."""
-    if patch is None or patch.wheel_load != out.wheel_load:
-        patch = contact(out.wheel_load, p.wheel_radius, p.wheel_width, p.soil)
-    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
-    r, v_eps = p.wheel_radius, p.v_eps
-    d = traction_partials(patch, r * x.omega, v_xw, v_yw, p.soil, v_eps)
-    rb = patch.bulldozing_resistance
-    sin_a, cos_a = math.sin(out.slip_angle), math.cos(out.slip_angle)
-    direction = math.tanh(v_xw / v_eps)
-    # wheel frame, rows fx_w, fy_w (Eq. 3.24-3.25), columns v_xw, v_yw
-    a11 = d.dFx_dvx + rb * sin_a * d.dalpha_dvx * direction - (patch.compaction_resistance + rb * cos_a) * (1.0 - direction * direction) / v_eps
-    a12 = d.dFx_dvy + rb * sin_a * d.dalpha_dvy * direction
-    a21 = d.dFy_dvx + rb * cos_a * d.dalpha_dvx
-    a22 = d.dFy_dvy + rb * cos_a * d.dalpha_dvy
-    c, s = math.cos(u.steer), math.sin(u.steer)
-    b11, b12, b21, b22 = a11 * c - a12 * s, a11 * s + a12 * c, a21 * c - a22 * s, a21 * s + a22 * c  # A R^T
-    fixed = (c * b11 - s * b21, c * b12 - s * b22, s * b11 + c * b21, s * b12 + c * b22)
-    by_spin = (r * (c * d.dFx_drim - s * d.dFy_drim), r * (s * d.dFx_drim + c * d.dFy_drim))
-    return fixed, by_spin, (d.dFx_dvx * c - d.dFx_dvy * s, d.dFx_dvx * s + d.dFx_dvy * c), r * d.dFx_drim
-
-
-def _difference_partials(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None, out: WheelOutputs) -> _Partials:
-    """What :func:`_closed_form_partials` gives, by forward differences of :func:`outputs` (the spin's
-    part None for the transient model, whose forces follow their shear states)."""
+def _difference_partials(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | None,
+                         out: WheelOutputs) -> tuple[tuple[float, float, float, float], tuple[float, float] | None, tuple[float, float], float]:
+    """The arguments of :func:`_relaxed` by forward differences of :func:`outputs` (the spin's part None
+    for the transient model, whose forces follow their shear states)."""
     scale = _PERTURBATION * max(abs(u.hub_vx), abs(u.hub_vy), abs(p.wheel_radius * x.omega), p.v_eps)
     at_vx = outputs(p, x, u._replace(hub_vx=u.hub_vx + scale), patch)
     at_vy = outputs(p, x, u._replace(hub_vy=u.hub_vy + scale), patch)
