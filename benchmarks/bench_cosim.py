@@ -16,7 +16,11 @@ monolithic reference (% of range over X, Y, yaw, v_x) of
   acts on is one power bond), to compare accuracy at equal wall time;
 - our master on do-nothing pythonfmu FMUs with the same variables, and a
   floor: the same FMI calls, taken from our master's compiled plan, made on
-  them in a bare loop (the difference is the master's own cost);
+  them in a bare loop (the difference is the master's own cost), with the
+  time inside each kind of unit's calls per step against the do-nothing unit's;
+- a steady wheel step through FMI (set its six inputs, step 5 ms, get the
+  suspension force and the forces' law, rolling straight at 10 km/h on T_min)
+  of the wheel FMU against the do-nothing wheel's;
 
 and the ratios between them, all measured in the same run. Compare masters
 with the process pinned to one core (``taskset -c 0``).
@@ -60,11 +64,12 @@ def median_time(fn, repeats: int) -> float:
 
 
 class CallTimer:
-    """Accumulates the wall time spent inside the FMI calls of the master."""
+    """Accumulates the wall time spent inside the FMI calls of the master, in all and per kind of unit."""
 
     def __init__(self) -> None:
         self.total = 0.0
         self.calls = 0
+        self.per_unit: dict[str, float] = {}  # model identifier -> seconds inside its calls
         self._saved = {}
 
     def __enter__(self) -> CallTimer:
@@ -76,13 +81,16 @@ class CallTimer:
         return self
 
     def _wrap(self, original):
-        def timed(*args):
+        def timed(instance, *args):
             t0 = time.perf_counter()
             try:
-                return original(*args)
+                return original(instance, *args)
             finally:
-                self.total += time.perf_counter() - t0
+                spent = time.perf_counter() - t0
+                self.total += spent
                 self.calls += 1
+                kind = instance.fmu.model_identifier
+                self.per_unit[kind] = self.per_unit.get(kind, 0.0) + spent
 
         return timed
 
@@ -217,6 +225,7 @@ class Row:
     ecos: float | None
     errors: dict[str, float | None]  # largest error against the reference [% of range], per master
     ecco: list[tuple[float, float, int, float]]  # libcosim ECCO: (tolerance, wall [s], steps, largest error [%])
+    inside: dict[str, tuple[float, float]]  # per kind of unit: seconds inside its calls, fixed-step run and floor on do-nothing units
 
 
 def largest_error(reference, time, values: dict) -> float:
@@ -288,9 +297,50 @@ def measure(n: int, args, fmu_dir: Path, work: Path, null_dir: Path) -> Row:
                 break
             theirs = masters.libcosim_ecco(held, scenario.duration, tolerance=tolerance)
             ecco.append((tolerance, seconds, theirs["steps"], largest_error(reference_result, theirs["time"], theirs)))
-    ours_null, floor = (median_time(fn, args.repeats) for fn in null_runners(scenario, step, null_dir))
+    ours_null, floor_run = null_runners(scenario, step, null_dir)
+    ours_null, floor = median_time(ours_null, args.repeats), median_time(floor_run, args.repeats)
+    with CallTimer() as null_timer:
+        floor_run()
+    inside = {kind: (seconds, null_timer.per_unit.get(kind, float("nan"))) for kind, seconds in timer.per_unit.items()}
     return Row(n, step, steps, scenario.duration, wall, timer.total / instrumented, timer.calls, reference, lib, ours_null, floor,
-               adaptive, adaptive_result.metadata["steps"], ecos, errors, ecco)
+               adaptive, adaptive_result.metadata["steps"], ecos, errors, ecco, inside)
+
+
+def steady_wheel_step(fmu: Path, repeats: int, steps: int = 3000) -> float:
+    """Seconds per steady wheel step through FMI: set the six inputs a master sets, step 5 ms, get the
+    suspension force and the forces' law; rolling straight at 10 km/h on T_min (best of ``repeats``)."""
+    from orchestrator.fmi.archive import FmuFile
+    from orchestrator.fmi.instance import instantiate, real_array, vr_array
+    from wheel_fmu.unit import static_operating_point, wheel_unit_defaults
+
+    archive = FmuFile(fmu)
+    unit = instantiate(archive, "wheel")
+    refs = {v.name: v.valueReference for v in archive.model_description.modelVariables}
+    speed = 10.0 / 3.6
+    try:
+        unit.setup(0.0, 1e9)
+        unit.enter_initialization()
+        unit.set_real(vr_array([refs["omega0"]]), real_array([speed / 0.5]))
+        unit.exit_initialization()
+        inputs = vr_array([refs[k] for k in ("hub_z", "hub_vz", "hub_vx", "hub_vy", "steer", "torque")])
+        outputs = vr_array([refs[k] for k in ("Fz", "law.Fx0", "law.Fy0", "law.dFx_dvx", "law.dFx_dvy", "law.dFy_dvx", "law.dFy_dvy")])
+        values = real_array([0.0, 0.0, speed, 0.0, 0.0, static_operating_point(wheel_unit_defaults(6)).minimum_torque])
+        read = real_array([0.0] * 7)
+        t = 0.0
+        best = float("inf")
+        for run in range(repeats + 1):  # the first settles the roll
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                unit.set_real(inputs, values)
+                unit.do_step(t, 0.005)
+                unit.get_real(outputs, read)
+                t += 0.005
+            if run:
+                best = min(best, (time.perf_counter() - t0) / steps)
+        return best
+    finally:
+        unit.terminate_and_free()
+        archive.close()
 
 
 def report(rows: list[Row], repeats: int) -> None:
@@ -328,6 +378,9 @@ def report(rows: list[Row], repeats: int) -> None:
             ratios.append(f"adaptive vs ECCO {tol:g}: {seconds / r.adaptive:.2f}x faster, error {r.errors['adaptive']:.3f} vs {error:.3f} %")
         ratios.append(f"fixed / floor: {r.ours / r.floor:.2f}")
         print("        " + "; ".join(ratios))
+        inside = (f"{kind} {real / r.steps * 1e6:.0f} / {null / r.steps * 1e6:.0f} ({real / null:.2f}x)"
+                  for kind, (real, null) in sorted(r.inside.items()))
+        print("        inside each kind of unit's calls, us per step (fixed step / floor on do-nothing units): " + "; ".join(inside))
 
 
 def main() -> None:
@@ -346,7 +399,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="rover_bench_") as tmp:
         null_dir = build_null_fmus(Path(tmp) / "null")
         rows = [measure(n, args, fmu_dir, Path(tmp), null_dir) for n in args.wheels]
+        wheel = steady_wheel_step(fmu_dir / "WheelSuspension.fmu", args.repeats)
+        idle = steady_wheel_step(null_dir / "WheelSuspension.fmu", args.repeats)
     report(rows, args.repeats)
+    print(f"\nsteady wheel step through FMI (set 6 inputs, step 5 ms, get Fz and the law; 10 km/h, T_min): wheel FMU {wheel * 1e6:.1f} us,"
+          f" do-nothing wheel {idle * 1e6:.1f} us, ratio {wheel / idle:.2f}")
 
 
 if __name__ == "__main__":

@@ -512,13 +512,17 @@ def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutp
 
 _NEWTON_ACCEPT = 1e-7  # relative Newton correction below which the iterate is taken
 
-def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, f: float, h: float) -> tuple[float, float]:
-    """Exact solution after ``h`` of m z'' + c z' + k z = f, k > 0 (any h, no stability limit)."""
-    z_eq = f / k
-    y1 = z0 - z_eq
-    y2 = w0
-    if y1 == 0.0 and y2 == 0.0:  # at rest in its equilibrium: stays there
-        return z0, w0
+_PROPAGATORS: dict[tuple[float, float, float, float], tuple[float, float, float, float, float, float]] = {}
+
+
+def _oscillator_propagator(k: float, c: float, m: float, h: float) -> tuple[float, float, float, float, float, float]:
+    """The coefficients of e^{A h} for m z'' + c z' + k z = f, k > 0: (e^{a h}, C, S, a, -k/m, -c/m - a),
+    e^{At} = e^{at} [C I + S (A - a I)] with A = [[0, 1], [-k/m, -c/m]]. A steady roll steps the same
+    oscillator over the same lengths again and again: they are kept (the last few hundred)."""
+    key = (k, c, m, h)
+    found = _PROPAGATORS.get(key)
+    if found is not None:
+        return found
     a = -c / (2.0 * m)
     disc = a * a - k / m
     if disc > 0.0:
@@ -532,48 +536,63 @@ def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, 
     else:
         cs = 1.0
         sn = h
-    e = math.exp(a * h)
-    # e^{At} = e^{at} [C I + S (A - a I)],  A = [[0, 1], [-k/m, -c/m]]
+    if len(_PROPAGATORS) >= 256:  # adaptive steps take ever new lengths
+        _PROPAGATORS.clear()
+    found = _PROPAGATORS[key] = (math.exp(a * h), cs, sn, a, -k / m, -c / m - a)
+    return found
+
+
+def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, f: float, h: float) -> tuple[float, float]:
+    """Exact solution after ``h`` of m z'' + c z' + k z = f, k > 0 (any h, no stability limit)."""
+    z_eq = f / k
+    y1 = z0 - z_eq
+    y2 = w0
+    if y1 == 0.0 and y2 == 0.0:  # at rest in its equilibrium: stays there
+        return z0, w0
+    e, cs, sn, a, stiffness, damping = _oscillator_propagator(k, c, m, h)
     z1 = e * (cs * y1 + sn * (-a * y1 + y2))
-    w1 = e * (cs * y2 + sn * (-k / m * y1 + (-c / m - a) * y2))
+    w1 = e * (cs * y2 + sn * (stiffness * y1 + damping * y2))
     return z_eq + z1, w1
 
 
-def _vertical_step(p: WheelUnitParams, z0: float, w0: float, u: WheelInputs, h: float) -> tuple[float, float]:
-    """Unsprung-mass motion over ``h`` with the hub inputs held.
+class _VerticalMotion:
+    """The unsprung mass under held hub inputs ``u``: linear within a contact mode (ground contact or
+    lifted), each mode integrated exactly, the mode being the one consistent with the load at the
+    end of the step."""
 
-    The dynamics is linear within a contact mode (ground contact or lifted);
-    each mode is integrated exactly, the mode being the one consistent with
-    the load at the end of the step.
-    """
-    m = p.unsprung_mass
-    g_z = normal_gravity(p, u)
-    k_s = p.suspension_stiffness
-    c = suspension_damping(p, u)
-    base = k_s * u.hub_z + c * u.hub_vz
+    __slots__ = ("p", "terrain_z", "modes", "c", "m")
 
-    def solve(in_contact: bool) -> tuple[float, float]:
-        if in_contact:
-            k = k_s + p.radial_stiffness
-            f = base + p.radial_stiffness * u.terrain_z
-            if g_z != p.gravity:  # W_0 holds m_u g, the weight is m_u g_z
-                f += m * (p.gravity - g_z)
-        else:
-            k = k_s
-            f = base - p.sprung_load - m * g_z
+    def __init__(self, p: WheelUnitParams, u: WheelInputs) -> None:
+        m = self.m = p.unsprung_mass
+        g_z = normal_gravity(p, u)
+        k_s = p.suspension_stiffness
+        c = self.c = suspension_damping(p, u)
+        base = k_s * u.hub_z + c * u.hub_vz
+        f_contact = base + p.radial_stiffness * u.terrain_z
+        if g_z != p.gravity:  # W_0 holds m_u g, the weight is m_u g_z
+            f_contact += m * (p.gravity - g_z)
+        self.p = p
+        self.terrain_z = u.terrain_z
+        self.modes = ((k_s, base - p.sprung_load - m * g_z), (k_s + p.radial_stiffness, f_contact))  # (k, f), lifted and in contact
+
+    def step(self, z0: float, w0: float, h: float) -> tuple[float, float]:
+        """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``)."""
+        p, terrain_z = self.p, self.terrain_z
+        start_contact = wheel_load(p, terrain_z, z0) > 0.0
+        z1, w1 = self._solve(start_contact, z0, w0, h)
+        if (wheel_load(p, terrain_z, z1) > 0.0) != start_contact:
+            z_alt, w_alt = self._solve(not start_contact, z0, w0, h)
+            if (wheel_load(p, terrain_z, z_alt) > 0.0) != start_contact:
+                z1, w1 = z_alt, w_alt
+        return z1, w1
+
+    def _solve(self, in_contact: bool, z0: float, w0: float, h: float) -> tuple[float, float]:
+        k, f = self.modes[in_contact]
         if k <= 0.0:
             # no spring at all: constant acceleration under the damper, explicit in w
-            acc = (f - c * w0) / m
+            acc = (f - self.c * w0) / self.m
             return z0 + h * w0 + 0.5 * h * h * acc, w0 + h * acc
-        return _linear_oscillator_step(z0, w0, k, c, m, f, h)
-
-    start_contact = wheel_load(p, u.terrain_z, z0) > 0.0
-    z1, w1 = solve(start_contact)
-    if (wheel_load(p, u.terrain_z, z1) > 0.0) != start_contact:
-        z_alt, w_alt = solve(not start_contact)
-        if (wheel_load(p, u.terrain_z, z_alt) > 0.0) != start_contact:
-            z1, w1 = z_alt, w_alt
-    return z1, w1
+        return _linear_oscillator_step(z0, w0, k, self.c, self.m, f, h)
 
 
 def _spin_step(
@@ -682,7 +701,7 @@ def advance(
 ) -> StepResult:
     """The state after a communication step ``h`` [s] with the inputs held.
 
-    The unsprung mass is integrated exactly (:func:`_vertical_step`). The
+    The unsprung mass is integrated exactly (:class:`_VerticalMotion`). The
     spin uses an L-stable second-order SDIRK method whose embedded first-order
     solution gives the local error; internal substeps adapt to keep it within
     ``spin_tolerance``, so a steady roll takes one substep per communication
@@ -714,12 +733,13 @@ def advance(
     atol = rtol * p.v_eps / r
     state = list(x[:3])  # z_u, vz_u, omega
     cache = [patch]  # a steady roll keeps the load, and with it the contact patch, unchanged
+    vertical = _VerticalMotion(p, u)
 
     def attempt(dt: float):
         z_u, vz_u, omega = state
         gdt = _GAMMA * dt
-        z_g, _ = _vertical_step(p, z_u, vz_u, u, gdt)
-        z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
+        z_g, _ = vertical.step(z_u, vz_u, gdt)
+        z_1, vz_1 = vertical.step(z_u, vz_u, dt)
         load_g = wheel_load(p, u.terrain_z, z_g)
         load_1 = wheel_load(p, u.terrain_z, z_1)
         patch = cache[0]
@@ -841,10 +861,11 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
     rtol = p.spin_tolerance
     state = list(x)  # z_u, vz_u, omega, shear_x, shear_y, sigma
     cache = [patch]
+    vertical = _VerticalMotion(p, u)
 
     def attempt(dt: float):
         z_u, vz_u = state[0], state[1]
-        z_1, vz_1 = _vertical_step(p, z_u, vz_u, u, dt)
+        z_1, vz_1 = vertical.step(z_u, vz_u, dt)
         load_0 = wheel_load(p, u.terrain_z, z_u)
         patch = cache[0]
         if patch is None or patch.wheel_load != load_0:
