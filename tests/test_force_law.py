@@ -156,3 +156,31 @@ def test_the_stalled_steady_rover_creeps_as_its_reference_does(fmu_dir, tmp_path
     cosim, ref = (RunResult.from_file(tmp_path / d / "results.csv") for d in ("cosim", "reference"))
     late = cosim.time >= 1.0
     assert np.abs(cosim["chassis.vx"][late] - np.interp(cosim.time[late], ref.time, ref["chassis.vx"])).max() < 1e-5  # m/s
+
+
+@pytest.mark.parametrize("new_steer", [0.05, 0.12])
+def test_the_wheel_fmu_gives_the_units_law_after_a_masters_sets(fmu_dir, new_steer):
+    # what a master reads every step: the suspension force and the law, after setting the inputs for the
+    # next step; the FMU reads them without the traction and reuses the law's forces while only inputs
+    # the forces ignore are set (new_steer = 0.05: unchanged). They must be what the unit's functions give.
+    from tests.fmu_driver import Driven
+    from wheel_fmu.unit import advance, outputs_and_sensitivity
+
+    names = ("hub_z", "hub_vz", "hub_vx", "hub_vy", "steer", "torque")
+    first = dict(zip(names, (0.002, 0.01, 2.0, 0.03, 0.05, T_MIN)))
+    then = dict(zip(names, (0.0025, -0.02, 2.01, 0.028, new_steer, 1.1 * T_MIN)))
+    law = ("law.Fx0", "law.Fy0", "law.dFx_dvx", "law.dFx_dvy", "law.dFy_dvx", "law.dFy_dvy")
+    unit = Driven(fmu_dir / "WheelSuspension.fmu", parameters={"omega0": 4.1})
+    unit.set(**first)
+    unit.step(0.005)
+    unit.get("Fz", *law)
+    unit.set(**then)
+    fz, *got = unit.get("Fz", *law)
+    unit.close()
+    x = advance(P6, WheelState(0.0, 0.0, 4.1), WheelInputs(**first), 0.005).state  # the first step holds the hub velocity
+    _, d = outputs_and_sensitivity(P6, x, WheelInputs(**first), 0.005)
+    at_taken = outputs(P6, x, WheelInputs(**then)._replace(hub_vx=first["hub_vx"], hub_vy=first["hub_vy"]))
+    v = (first["hub_vx"], first["hub_vy"])
+    expected = (at_taken.Fx - d.dFx_dvx * v[0] - d.dFx_dvy * v[1], at_taken.Fy - d.dFy_dvx * v[0] - d.dFy_dvy * v[1], *d)
+    assert fz == outputs(P6, x, WheelInputs(**then)).Fz
+    assert got == pytest.approx(expected, rel=1e-12, abs=1e-9)
