@@ -44,6 +44,8 @@ from .ports import (
 )
 
 _LAW_SIZE = len(LAW_INPUTS)
+_N_FORCES = len(FORCE_NAMES)
+_N_LAW = len(LAW_NAMES)
 
 
 class Chassis(PortSlave):
@@ -51,6 +53,7 @@ class Chassis(PortSlave):
 
     description = f"Rigid chassis of a lunar rover with up to {MAX_WHEELS} wheels: planar motion, heave, pitch, roll (SPEC §4)"
     ports = PORTS
+    vector_inputs = (*FORCE_NAMES, *LAW_NAMES, *GRADE_INPUTS)
 
     def __init__(self, **kwargs: Any) -> None:
         self._values: dict[str, float] = {p.name: p.start for p in PORTS if p.causality == "parameter"}
@@ -101,31 +104,9 @@ class Chassis(PortSlave):
 
     def setter(self, port: Port):
         name = port.name
-        if name in GRADE_INPUTS:
-            index = tuple(GRADE_INPUTS).index(name)
-
-            def set_grade(value: float) -> None:
-                self._grades[index] = value
-                self._stale()
-
-            return set_grade
-        if name in LAW_NAMES:
-            index = LAW_NAMES.index(name)
-
-            def set_law(value: float) -> None:
-                self._law[index] = value
-                self._damping = None
-                self._stale()
-
-            return set_law
         if port.causality == "input":
-            index = FORCE_NAMES.index(name)
-
-            def set_force(value: float) -> None:
-                self._forces[index] = value
-                self._stale()
-
-            return set_force
+            index = self.vector_inputs.index(name)
+            return lambda value: self.set_inputs([index], [value])
         if port.causality == "parameter":
 
             def set_parameter(value: float) -> None:
@@ -137,6 +118,19 @@ class Chassis(PortSlave):
 
             return set_parameter
         return None
+
+    def set_inputs(self, places: list[int], values: list[float]) -> None:
+        forces, law, grades = self._forces, self._law, self._grades
+        for i, value in zip(places, values):
+            if i < _N_FORCES:
+                forces[i] = value
+            elif i < _N_FORCES + _N_LAW:
+                if law[i - _N_FORCES] != value:  # a master sets the same law again before the step: damping kept
+                    law[i - _N_FORCES] = value
+                    self._damping = None
+            else:
+                grades[i - _N_FORCES - _N_LAW] = value
+        self._stale()
 
     @property
     def params(self) -> ChassisParams:
