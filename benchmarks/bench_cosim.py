@@ -297,8 +297,8 @@ def measure(n: int, args, fmu_dir: Path, work: Path, null_dir: Path) -> Row:
                 break
             theirs = masters.libcosim_ecco(held, scenario.duration, tolerance=tolerance)
             ecco.append((tolerance, seconds, theirs["steps"], largest_error(reference_result, theirs["time"], theirs)))
-    ours_null, floor_run = null_runners(scenario, step, null_dir)
-    ours_null, floor = median_time(ours_null, args.repeats), median_time(floor_run, args.repeats)
+    null_run, floor_run = null_runners(scenario, step, null_dir)
+    ours_null, floor = median_time(null_run, args.repeats), median_time(floor_run, args.repeats)
     with CallTimer() as null_timer:
         floor_run()
     inside = {kind: (seconds, null_timer.per_unit.get(kind, float("nan"))) for kind, seconds in timer.per_unit.items()}

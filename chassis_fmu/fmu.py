@@ -105,8 +105,7 @@ class Chassis(PortSlave):
     def setter(self, port: Port):
         name = port.name
         if port.causality == "input":
-            index = self.vector_inputs.index(name)
-            return lambda value: self.set_inputs([index], [value])
+            return self.vector_input_setter(name)
         if port.causality == "parameter":
 
             def set_parameter(value: float) -> None:

@@ -33,6 +33,11 @@ class PortAccess:
         """Set the ``vector_inputs`` at ``places`` to ``values``, in one call."""
         raise NotImplementedError
 
+    def vector_input_setter(self, name: str) -> Callable[[Any], None]:
+        """The setter of one of the ``vector_inputs`` alone (an FMU state's restore sets them one by one)."""
+        index = self.vector_inputs.index(name)
+        return lambda value: self.set_inputs([index], [value])
+
     def _index(self, types: list[str]) -> None:
         """Tables per value reference, from the registered variables (``self.vars``) and their ``types``."""
         self._failed = False

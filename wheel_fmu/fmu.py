@@ -118,8 +118,7 @@ class WheelSuspension(PortSlave):
 
             return set_ground
         if port.causality == "input":
-            index = INPUT_NAMES.index(name)
-            return lambda value: self.set_inputs([index], [value])
+            return self.vector_input_setter(name)
         if port.causality == "parameter":
 
             def set_parameter(value: float) -> None:

@@ -21,6 +21,7 @@ from .soil import (
     Fx_gross_and_derivative,
     Soil,
     Traction,
+    TractionPartials,
     contact,
     contact_at_sinkage,
     sinkage,
@@ -429,14 +430,20 @@ def outputs_and_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h
     if patch is None or patch.wheel_load != load:
         patch = contact(load, p.wheel_radius, p.wheel_width, p.soil)
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
-    r, v_eps = p.wheel_radius, p.v_eps
-    tr, d = traction_and_partials(patch, r * omega, v_xw, v_yw, p.soil, v_eps)
-    fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, v_eps)
+    tr, d = traction_and_partials(patch, p.wheel_radius * omega, v_xw, v_yw, p.soil, p.v_eps)
+    fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
     out = _assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer)
     if load <= 0.0:
         return out, _NO_SENSITIVITY
-    # the wheel frame's derivatives A, rows fx_w, fy_w (Eq. 3.24-3.25), columns v_xw, v_yw; the body-frame
-    # forces are those turned by the steering angle, F = R F_w, and v_w = R^T v: their derivative is R A R^T
+    return out, _relaxed(p, h, *_closed_form_partials(p, patch, tr, d, v_xw, u.steer))
+
+
+def _closed_form_partials(p: WheelUnitParams, patch: Contact, tr: Traction, d: TractionPartials, v_xw: float,
+                          steer: float) -> tuple[tuple[float, float, float, float], tuple[float, float], tuple[float, float], float]:
+    """The arguments of :func:`_relaxed` from the traction's derivatives ``d``: the wheel frame's derivatives A,
+    rows fx_w, fy_w (Eq. 3.24-3.25), columns v_xw, v_yw; the body-frame forces are those turned by the steering
+    angle, F = R F_w, and v_w = R^T v: their derivative is R A R^T."""
+    r, v_eps = p.wheel_radius, p.v_eps
     rb = patch.bulldozing_resistance
     sin_a, cos_a = math.sin(tr.slip_angle), math.cos(tr.slip_angle)
     direction = math.tanh(v_xw / v_eps)
@@ -444,12 +451,12 @@ def outputs_and_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h
     a12 = d.dFx_dvy + rb * sin_a * d.dalpha_dvy * direction
     a21 = d.dFy_dvx + rb * cos_a * d.dalpha_dvx
     a22 = d.dFy_dvy + rb * cos_a * d.dalpha_dvy
-    c, s = math.cos(u.steer), math.sin(u.steer)
+    c, s = math.cos(steer), math.sin(steer)
     b11, b12, b21, b22 = a11 * c - a12 * s, a11 * s + a12 * c, a21 * c - a22 * s, a21 * s + a22 * c  # A R^T
     fixed = (c * b11 - s * b21, c * b12 - s * b22, s * b11 + c * b21, s * b12 + c * b22)
     by_spin = (r * (c * d.dFx_drim - s * d.dFy_drim), r * (s * d.dFx_drim + c * d.dFy_drim))
     gross_by_v = (d.dFx_dvx * c - d.dFx_dvy * s, d.dFx_dvx * s + d.dFx_dvy * c)
-    return out, _relaxed(p, h, fixed, by_spin, gross_by_v, r * d.dFx_drim)
+    return fixed, by_spin, gross_by_v, r * d.dFx_drim
 
 
 def _relaxed(p: WheelUnitParams, h: float, fixed: tuple[float, float, float, float], by_spin: tuple[float, float] | None,
