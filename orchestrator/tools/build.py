@@ -1,4 +1,4 @@
-"""``build-fmus``: package the rover's units (chassis, wheel suspension, driver, terrain) as FMI 2.0 FMUs.
+"""``build-fmus``: package the rover's units (chassis, wheel suspension, driver, terrain, suspension controller, motor, battery) as FMI 2.0 FMUs.
 
 pythonfmu does the packaging; this module makes the result self-contained and
 complete:
@@ -41,7 +41,7 @@ from pythonfmu.builder import FmuBuilder
 
 from fmu_common.ports import BASE_UNITS, Port, variability
 
-PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu", "terrain_fmu", "suspension_fmu")
+PROJECT_PACKAGES = ("fmu_common", "wheel_fmu", "chassis_fmu", "driver_fmu", "terrain_fmu", "suspension_fmu", "drivetrain_fmu")
 _ROOT = Path(__file__).resolve().parents[2]
 _GUID_NAMESPACE = uuid.UUID("5b0c8f5e-8a2a-4f57-9a55-2f0f3c1d7e11")
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
@@ -64,6 +64,8 @@ KINDS = (
     UnitKind("DriverSchedule", "driver_fmu", "fmu", "rover_driver"),
     UnitKind("Terrain", "terrain_fmu", "fmu", "rover_terrain"),
     UnitKind("SuspensionController", "suspension_fmu", "fmu", "rover_suspension"),
+    UnitKind("Motor", "drivetrain_fmu", "motor_unit", "rover_motor"),
+    UnitKind("Battery", "drivetrain_fmu", "battery_unit", "rover_battery"),
 )
 
 
@@ -358,7 +360,7 @@ def fmus_up_to_date(out_dir: str | Path = "fmus", fmi_version: int = 2) -> bool:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="build-fmus", description="Build the rover's FMUs: Chassis, WheelSuspension, DriverSchedule, Terrain and SuspensionController"
+        prog="build-fmus", description="Build the rover's FMUs: Chassis, WheelSuspension, DriverSchedule, Terrain, SuspensionController, Motor and Battery"
         " (FMI 2.0 co-simulation).")
     parser.add_argument("--out", default=None, help="output folder (default: fmus/, for FMI 3.0 fmus3/)")
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
