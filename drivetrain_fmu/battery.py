@@ -57,6 +57,10 @@ class Battery:
         """V_oc [V], linear from min_voltage at SoC 0 to max_voltage at SoC 1."""
         return self.min_voltage + (self.max_voltage - self.min_voltage) * soc
 
+    def energy_left(self, soc: float) -> float:
+        """What the cells hold above SoC 0 [J]: Q times the integral of V_oc from 0 to ``soc``."""
+        return self.capacity * soc * (self.min_voltage + 0.5 * (self.max_voltage - self.min_voltage) * soc)
+
     def deliverable_power(self, soc: float) -> float:
         """The most the terminals can give [W]: P_dis, or V_oc^2 / (4 R_b) where that is less (no current beyond)."""
         if self.internal_resistance == 0.0:

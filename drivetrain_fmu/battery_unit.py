@@ -70,6 +70,8 @@ class Battery(AlgebraicUnit):
             return lambda: self._energy[name]
         if name == "soc":
             return lambda: self.soc
+        if name == "energy_left":
+            return lambda: self.battery.energy_left(self.soc)
         if name == "torque_scale":
             return self.scale
         return lambda: self.terminal()[name]

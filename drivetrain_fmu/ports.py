@@ -87,6 +87,7 @@ BATTERY_PORTS: list[Port] = [
                                ("current", "A", "Cell current, positive discharging"),
                                ("voltage", "V", "Terminal voltage V_oc - R_b I"))),
     Port("soc", "output", "1", "State of charge"),
+    Port("energy_left", "output", "J", "What the cells hold above state of charge 0"),
     *(Port(name, "output", "J", desc + " since the start") for name, desc in BATTERY_ENERGIES.items()),
     *(Port(name, "parameter", unit, desc, getattr(_BATTERY_DEFAULTS, name) if name != "capacity" else _BATTERY_DEFAULTS.capacity,
            variability="fixed") for name, (unit, desc) in BATTERY_PARAMETERS.items()),

@@ -18,6 +18,8 @@ from typing import Any
 from chassis_fmu.ports import DEFAULT_SEATS, MAX_SEATS
 from driver_fmu.ports import DEFAULT_LOOKAHEAD
 from driver_fmu.steering import GEOMETRIES, TORQUE_STEERED
+from drivetrain_fmu.battery import Battery
+from drivetrain_fmu.motor import Motor
 from suspension_fmu.laws import LAWS
 from wheel_fmu.unit import SLIP_SINKAGES, SOIL_MODELS
 
@@ -25,6 +27,7 @@ from ..cosim import AdaptiveSteps
 from ..rover.inputs import Schedule
 from ..rover.run import COUPLINGS, EXTRAPOLATIONS, STEP_CONTROL
 from ..rover.scenario import WONG_REECE_KEYS, MotorFailure, ParameterSetting, Scenario, settle_step_control, soil_si, whole_steps, with_checkpoints
+from ..rover.spec import Drivetrain
 from .path_section import read_path
 from .tables import ScenarioError, Table, read_toml
 from .terrain_section import read_terrain
@@ -130,6 +133,30 @@ def _suspension(table: Table) -> dict[str, Any] | None:
         if table.has(key):
             out[key] = table.number(key, minimum=0.0, maximum=1.0 if key == "alpha" else None)
     table.done()
+    return out
+
+
+def _drivetrain(top: Table) -> dict[str, dict[str, float]] | None:
+    """``[drivetrain]``: a motor with its gear on every driven wheel and the battery (model §13), with the
+    ``motor`` and ``battery`` fields given (SI: N m at the motor shaft, W, rad/s, Ohm, V, A h), the rest
+    default; ``hotel_load`` [W] may stand in the section itself. Without the section: no drivetrain."""
+    if not top.has("drivetrain"):
+        return None
+    table = top.table("drivetrain")
+    out: dict[str, dict[str, float]] = {}
+    for part, kind in (("motor", Motor), ("battery", Battery)):
+        sub = table.table(part)
+        out[part] = {f: sub.number(f) for f in kind.__dataclass_fields__ if sub.has(f)}
+        sub.done()
+    if table.has("hotel_load"):
+        if "hotel_load" in out["battery"]:
+            raise table.error("hotel_load", "given twice: here and in [drivetrain.battery]; keep one")
+        out["battery"]["hotel_load"] = table.number("hotel_load")
+    table.done()
+    problems = Drivetrain(Motor(**out["motor"]), Battery(**out["battery"])).problems()
+    if problems:
+        key, _, expected = problems[0].partition(": ")
+        raise table.error(key, expected)
     return out
 
 
@@ -328,6 +355,7 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
                               inputs["yaw_rate"] is not None or (inputs["path"] is not None and motion["steering"] == "skid"),
                               inputs["path"] is not None)
     suspension = _suspension(top.table("suspension"))
+    drivetrain = _drivetrain(top)
     seats, ride_start = _ride(top.table("ride"), run["duration"])
     terrain, terrain_summary = read_terrain(top.table("terrain"), soil_values)
     if terrain is not None and terrain.soil_regions and any(k.startswith("soil.") for v in body["per_wheel"].values() for k in v):
@@ -337,7 +365,7 @@ def scenario_from_data(data: Mapping[str, Any], file: Path, *, n_wheels: int | N
     record = _record(top.table("record"), run["checkpoint_interval"])
     top.done()
     scenario = Scenario(**about, n_wheels=wheels, **motion, **body, **run, **inputs, driver=driver, suspension=suspension,
-                        seats=seats, ride_start=ride_start, terrain=terrain, terrain_summary=terrain_summary, units=units,
+                        drivetrain=drivetrain, seats=seats, ride_start=ride_start, terrain=terrain, terrain_summary=terrain_summary, units=units,
                         events=events, **record)
     return settle_step_control(scenario)
 
@@ -433,10 +461,11 @@ def _units(units_table: Table, wheels: int) -> dict[str, dict[str, Any]]:
     units: dict[str, dict[str, Any]] = {}
     for unit_name in list(units_table.data):
         sub = units_table.table(unit_name)
-        if unit_name not in ("chassis", "terrain", "suspension"):
-            ref = unit_name[5:] if unit_name.startswith("wheel") and unit_name[5:].isdigit() else None
-            if ref is None or not 1 <= int(ref) <= wheels:
-                raise units_table.error(unit_name, f"expected 'chassis', 'terrain', 'suspension' or wheel1..wheel{wheels}")
+        if unit_name not in ("chassis", "terrain", "suspension", "battery"):
+            kind = next((k for k in ("wheel", "motor") if unit_name.startswith(k) and unit_name[len(k):].isdigit()), None)
+            if kind is None or not 1 <= int(unit_name[len(kind):]) <= wheels:
+                raise units_table.error(unit_name, f"expected 'chassis', 'terrain', 'suspension', 'battery', wheel1..wheel{wheels}"
+                                                   f" or motor1..motor{wheels}")
         entry: dict[str, Any] = {}
         fmu = sub.string("fmu", "default")
         if fmu != "default":

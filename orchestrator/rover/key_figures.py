@@ -1,5 +1,6 @@
 """Key figures of a run, for its summary and for comparisons, accumulated as the samples come
-(a long run is held nowhere in memory) or computed from a whole result."""
+(a long run is held nowhere in memory) or computed from a whole result. With a drivetrain, the energy
+balance (model §13): battery_energy = drive_energy + loss_energy + hotel_energy - regen_energy + battery_loss_energy."""
 
 from __future__ import annotations
 
@@ -57,6 +58,7 @@ class KeyFigures:
                        if f"wheel{i}.torque" in index and f"wheel{i}.omega" in index]
         self._torque = [index[f"wheel{i}.torque"] for i in wheels if f"wheel{i}.torque" in index]
         self._slip_angle = [index[f"wheel{i}.slip_angle"] for i in wheels if f"wheel{i}.slip_angle" in index]
+        self._motors = [i for i in wheels if f"motor{i}.power" in index]
 
     def add(self, t: float, row: np.ndarray) -> None:
         self._times.append(t)
@@ -89,6 +91,8 @@ class KeyFigures:
             torques = np.abs(rows[:, self._torque]).max(axis=0)
             for i, value in enumerate(torques):
                 self._peak(f"torque{i}", float(value))
+        if self._motors:
+            self._peak("motor_power", float(np.abs(rows[:, [ix[f"motor{i}.power"] for i in self._motors]]).max()))
         if "driver.cross_track_error" in ix:
             error = rows[:, ix["driver.cross_track_error"]]
             self._cross_track_squares += float(np.sum(error[fresh] ** 2))
@@ -182,13 +186,43 @@ class KeyFigures:
             figures["final_peak_slip"] = float(np.abs(last[self._columns["slip"]]).max())
             if self._distance > 0.0:
                 figures["energy_per_metre"] = self._energy / self._distance
+        if "battery.battery_energy" in ix:
+            figures.update(self._drivetrain(last))
         return figures
+
+    def _drivetrain(self, last: np.ndarray) -> dict[str, float]:
+        """The energy balance of the motors and the battery at the last sample (their own integrals), model §13."""
+        ix = self._index
+
+        def motors(name: str) -> float:
+            return float(sum(last[ix[f"motor{i}.{name}"]] for i in self._motors if f"motor{i}.{name}" in ix))
+
+        battery = {name: float(last[ix[f"battery.{name}"]]) for name in ("battery_energy", "hotel_energy", "brake_energy",
+                                                                            "resistive_loss_energy", "soc", "energy_left") if f"battery.{name}" in ix}
+        out = {"battery_energy": battery["battery_energy"], "drive_energy": motors("drive_energy"), "loss_energy": motors("loss_energy"),
+               "hotel_energy": battery.get("hotel_energy", math.nan), "regen_energy": motors("generated_energy") - battery.get("brake_energy", 0.0),
+               "brake_energy": battery.get("brake_energy", math.nan), "battery_loss_energy": battery.get("resistive_loss_energy", math.nan),
+               "final_soc": battery.get("soc", math.nan)}
+        if self._motors:
+            out["peak_motor_power"] = self._peaks.get("motor_power", 0.0)
+            for name in ("time_at_torque_limit", "time_above_base_speed"):
+                if f"motor{self._motors[0]}.{name}" in ix:
+                    out[name] = float(max(last[ix[f"motor{i}.{name}"]] for i in self._motors))
+        if self._distance > 0.0:
+            per_km = out["battery_energy"] / (self._distance / 1000.0)  # [J/km]
+            out["energy_per_km"] = per_km / 3600.0  # [Wh/km]
+            if per_km > 0.0 and "energy_left" in battery:
+                out["range_left_km"] = battery["energy_left"] / per_km
+        return out
 
 
 FIGURE_NAMES = ("duration", "distance_travelled", "final_X", "final_Y", "final_heading_deg", "turning_radius", "peak_yaw_rate_deg_s",
                 "final_vx", "min_wheel_load", "max_wheel_load", "peak_sinkage", "peak_slip", "peak_slip_angle_deg", "mean_slip_angle_deg",
                 "cross_track_rms", "cross_track_max", "peak_motor_torque", "motor_energy", "final_drive_torque", "final_peak_slip",
                 "energy_per_metre",
+                # drivetrain (model §13)
+                "battery_energy", "drive_energy", "loss_energy", "hotel_energy", "regen_energy", "brake_energy", "battery_loss_energy",
+                "final_soc", "energy_per_km", "range_left_km", "peak_motor_power", "time_at_torque_limit", "time_above_base_speed",
                 # ride (orchestrator.rover.ride)
                 "peak_pitch_rate_deg_s", "peak_roll_rate_deg_s", "wheel_load_variation_max", "wheel_load_variation_mean",
                 "ride_awz_max", "ride_av_max", "ride_vdvz_max")
@@ -225,6 +259,19 @@ PRESENTATION: dict[str, tuple[str, str, str, float]] = {
     "motor_energy": ("Energy", "mechanical energy at the wheels", "kJ", 1e-3),
     "motor_energy_wheel": ("Energy", "mechanical energy, wheel", "kJ", 1e-3),
     "energy_per_metre": ("Energy", "energy per metre", "J/m", 1.0),
+    "battery_energy": ("Energy", "drawn from the battery's cells", "kJ", 1e-3),
+    "drive_energy": ("Energy", "given to the wheels by the motors", "kJ", 1e-3),
+    "loss_energy": ("Energy", "motor losses", "kJ", 1e-3),
+    "hotel_energy": ("Energy", "hotel load", "kJ", 1e-3),
+    "regen_energy": ("Energy", "regenerated into the battery", "kJ", 1e-3),
+    "brake_energy": ("Energy", "regeneration dissipated by the brakes", "kJ", 1e-3),
+    "battery_loss_energy": ("Energy", "battery's internal loss", "kJ", 1e-3),
+    "final_soc": ("Energy", "state of charge at the end", "%", 100.0),
+    "energy_per_km": ("Energy", "battery energy per km", "Wh/km", 1.0),
+    "range_left_km": ("Energy", "range left at this energy per km", "km", 1.0),
+    "peak_motor_power": ("Energy", "peak electrical power of a motor", "kW", 1e-3),
+    "time_at_torque_limit": ("Energy", "time at the torque limit, most of any motor", "s", 1.0),
+    "time_above_base_speed": ("Energy", "time above base speed, most of any motor", "s", 1.0),
     "peak_pitch_rate_deg_s": ("Ride", "peak pitch rate", "deg/s", 1.0),
     "peak_roll_rate_deg_s": ("Ride", "peak roll rate", "deg/s", 1.0),
     "ride_awz_max": ("Ride", "vertical W_k-weighted r.m.s. acceleration, worst seat", "m/s²", 1.0),

@@ -22,6 +22,8 @@ from driver_fmu.holds import DEFAULT_TORQUE_LIMIT, DEFAULT_YAW_BANDWIDTH, speed_
 from driver_fmu.path import Path as DriverPath
 from driver_fmu.ports import DEFAULT_HEADING_GAIN, DEFAULT_LOOKAHEAD, DEFAULT_MAX_STEER
 from driver_fmu.steering import TORQUE_STEERED, torque_sides, wheel_angles, yaw_moment_arms
+from drivetrain_fmu.battery import Battery
+from drivetrain_fmu.motor import Motor
 from suspension_fmu.laws import DampingLaw
 from terrain_fmu.ground import GroundPlane, ground
 from terrain_fmu.surface import Terrain
@@ -30,7 +32,7 @@ from wheel_fmu.wong_reece import WongReece
 
 from ..cosim import AdaptiveSteps, RunSettings
 from .inputs import DriveInputs, PathFollowing, Schedule, SpeedHold, YawRateHold
-from .spec import PortMapping, SystemSpec, UnitSpec
+from .spec import MOTOR, Drivetrain, PortMapping, SystemSpec, UnitSpec
 from .static import climb_torque, holding_torque
 from .topology import ParameterChange
 from .vehicle import Rover
@@ -113,6 +115,7 @@ class Scenario:
     path: DriverPath | None = None
     lookahead: float = DEFAULT_LOOKAHEAD  # [m]
     suspension: dict[str, Any] | None = None  # [suspension]: the law and the settings given (the rest default per wheel)
+    drivetrain: dict[str, dict[str, float]] | None = None  # [drivetrain]: the motor's and the battery's fields given; None: none
     seats: tuple[tuple[float, float, float], ...] = DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     ride_start: float = 0.0  # [s] ride comfort evaluated from then on
     checkpoint_interval: float | None = None  # [s] of simulated time between two checkpoints; None: none
@@ -144,7 +147,7 @@ class Scenario:
                                                             "values_deg_s": [math.degrees(v) for v in self.yaw_rate.values],
                                                             "interpolation": self.yaw_rate.interpolation},
             "path": None if self.path is None else {"points": [list(p) for p in self.path.points], "lookahead": self.lookahead},
-            "suspension": self.suspension, "seats": [list(s) for s in self.seats], "ride_start": self.ride_start,
+            "suspension": self.suspension, "drivetrain": self.drivetrain, "seats": [list(s) for s in self.seats], "ride_start": self.ride_start,
         }
 
     # --- mapping onto the system API ---------------------------------------
@@ -175,10 +178,24 @@ class Scenario:
                 values["soil"] = replace(soil, **unit_soil)
             per_wheel[index] = _wong_reece(values)
         try:
-            return Rover.default(self.n_wheels, soil=soil, chassis=self.chassis_overrides, wheels=_wong_reece(self.wheel_overrides),
-                                 wheel=per_wheel)
+            rover = Rover.default(self.n_wheels, soil=soil, chassis=self.chassis_overrides, wheels=_wong_reece(self.wheel_overrides),
+                                  wheel=per_wheel)
         except (TypeError, ValueError) as exc:
             raise ScenarioError(self.file, "vehicle", str(exc)) from None
+        drivetrain = self.drivetrain_spec()
+        if drivetrain is None:
+            return rover
+        # the rotor turns G times the wheel: its inertia counts G^2 times in the wheel's spin
+        rotor = drivetrain.motor.rotor_inertia * drivetrain.motor.gear_ratio ** 2
+        wheels = tuple(replace(w, spin_inertia=w.spin_inertia + rotor) if i in drivetrain.motored else w
+                       for i, w in enumerate(rover.wheels, start=1))
+        return replace(rover, wheels=wheels)
+
+    def drivetrain_spec(self) -> Drivetrain | None:
+        """The ``[drivetrain]``: a motor on every driven wheel, and the battery (None without the section)."""
+        if self.drivetrain is None:
+            return None
+        return Drivetrain(Motor(**self.drivetrain.get("motor", {})), Battery(**self.drivetrain.get("battery", {})), self.driven_wheels())
 
     def driven_wheels(self) -> tuple[int, ...]:
         n = self.n_wheels
@@ -263,7 +280,12 @@ class Scenario:
         return [e for e in self.events if isinstance(e, MotorFailure)]
 
     def parameter_events(self) -> list[ParameterChange]:
-        return [ParameterChange(e.time, e.unit_name, e.parameter, e.value) for e in self.events if isinstance(e, ParameterSetting)]
+        """The parameter settings, and with a drivetrain each failed motor's ``failed`` (its losses stop too)."""
+        changes = [ParameterChange(e.time, e.unit_name, e.parameter, e.value) for e in self.events if isinstance(e, ParameterSetting)]
+        if self.drivetrain is not None:
+            changes += [ParameterChange(f.time, f"{MOTOR}{f.wheel_index}", "failed", 1) for f in self.motor_failures()
+                        if f.wheel_index in self.driven_wheels()]
+        return changes
 
     def run_settings(self, **overrides) -> RunSettings:
         """The engine's settings of this scenario's run (:class:`~orchestrator.cosim.RunSettings`), with ``overrides``."""
@@ -284,9 +306,11 @@ class Scenario:
                 isolate=unit.get("isolate", False),
             )
         wheels = tuple(specs.get(f"wheel{i}", UnitSpec()) for i in range(1, self.n_wheels + 1))
+        motors = {int(name[len(MOTOR):]): unit for name, unit in specs.items() if name.startswith(MOTOR)}
         return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, terrain=self.terrain,
                           terrain_unit=specs.get("terrain", UnitSpec()), initial_speed=self.initial_speed, fmu_dir=fmu_dir,
-                          suspension=self.damping_law(rover), suspension_unit=specs.get("suspension", UnitSpec()), seats=self.seats)
+                          suspension=self.damping_law(rover), suspension_unit=specs.get("suspension", UnitSpec()), seats=self.seats,
+                          drivetrain=self.drivetrain_spec(), motor_units=motors, battery_unit=specs.get("battery", UnitSpec()))
 
     def damping_law(self, rover: Rover) -> DampingLaw | None:
         """The ``[suspension]`` law, its defaults from wheel 1's suspension (model §9, docs/ride.md):
@@ -339,10 +363,11 @@ def _wong_reece(values: dict[str, Any]) -> dict[str, Any]:
 def adaptive_validated(scenario: Scenario) -> bool:
     """Whether adaptive steps were validated for runs like ``scenario``: the thesis maneuvers' kind
     (benchmarks/step_size_table.py) — level ground, an open-loop driver, the default units with the
-    thesis soil model and the steady slip model (no slip sinkage, no grousers), no suspension controller. Elsewhere the slow tests
+    thesis soil model and the steady slip model (no slip sinkage, no grousers), no suspension controller, no drivetrain. Elsewhere the slow tests
     found them outside the tolerances (docs/engine.md)."""
     wheels = [scenario.wheel_overrides, *scenario.per_wheel.values()]
-    return (scenario.terrain is None and scenario.speed is None and scenario.yaw_rate is None and scenario.path is None
+    return (scenario.terrain is None and scenario.speed is None and scenario.drivetrain is None and scenario.yaw_rate is None
+            and scenario.path is None
             and scenario.suspension is None and not scenario.units and scenario.steering not in TORQUE_STEERED
             and not any(w.get("transient_slip") or w.get("grouser_height") for w in wheels)
             and all(w.get("soil_model", "thesis") == "thesis" and w.get("slip_sinkage", "none") == "none" for w in wheels))

@@ -13,6 +13,9 @@ from pathlib import Path
 
 from chassis_fmu import ports as chassis_ports
 from driver_fmu import ports as driver_ports
+from drivetrain_fmu import ports as drivetrain_ports
+from drivetrain_fmu.battery import Battery
+from drivetrain_fmu.motor import Motor
 from fmu_common.ports import BASE_UNITS, Port
 from suspension_fmu import ports as suspension_ports
 from suspension_fmu.laws import LAWS, DampingLaw
@@ -26,9 +29,11 @@ CHASSIS = "chassis"
 DRIVER = "driver"
 TERRAIN = "terrain"
 SUSPENSION = "suspension"
+BATTERY = "battery"
+MOTOR = "motor"  # motor<i> drives wheel i
 DEFAULT_FMUS = {CHASSIS: "Chassis.fmu", "wheel": "WheelSuspension.fmu", DRIVER: "DriverSchedule.fmu", TERRAIN: "Terrain.fmu",
-                SUSPENSION: "SuspensionController.fmu"}
-NAMED_UNITS = (CHASSIS, DRIVER, TERRAIN, SUSPENSION)  # the units that are not wheels
+                SUSPENSION: "SuspensionController.fmu", MOTOR: "Motor.fmu", BATTERY: "Battery.fmu"}
+NAMED_UNITS = (CHASSIS, DRIVER, TERRAIN, SUSPENSION)  # the units that have ports per wheel
 
 # Ports a unit must offer (directly or through its port map); the rest of the
 # contract is optional: recorded or set when present.
@@ -80,6 +85,20 @@ class UnitSpec:
 
 
 @dataclass(frozen=True)
+class Drivetrain:
+    """Motors with their gears on the ``motored`` wheels (1-based) and the battery that feeds them (model §13).
+    The rotor's inertia is the wheels' business: :meth:`Scenario.rover` adds J_m G^2 to each motored wheel's."""
+
+    motor: Motor = field(default_factory=Motor)
+    battery: Battery = field(default_factory=Battery)
+    motored: tuple[int, ...] = ()
+
+    def problems(self) -> list[str]:
+        """What is wrong, each line naming the key (``motor.max_power: ...``)."""
+        return [*(f"motor.{p}" for p in self.motor.problems()), *(f"battery.{p}" for p in self.battery.problems())]
+
+
+@dataclass(frozen=True)
 class SystemSpec:
     """The rover as a co-simulation: its physics configuration and its units."""
 
@@ -97,6 +116,9 @@ class SystemSpec:
     seats: tuple[tuple[float, float, float], ...] = chassis_ports.DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     force_law: bool = True  # wheels and chassis that offer it exchange the forces' law over a step (docs/engine.md)
     schedule_table: bool = False  # a driver that has them gets its schedules as Real table parameters where they fit
+    drivetrain: Drivetrain | None = None  # None: the driver's torque goes to the wheels as it is, no motor or battery units
+    motor_units: Mapping[int, UnitSpec] = field(default_factory=dict)  # by wheel index; default UnitSpec()
+    battery_unit: UnitSpec = field(default_factory=UnitSpec)
 
     def __post_init__(self) -> None:
         if not self.wheels:
@@ -115,10 +137,15 @@ class SystemSpec:
         """Whether the terrain's soil varies over the map (its unit then gives the wheels their soil)."""
         return self.terrain is not None and bool(self.terrain.soil_regions)
 
+    def motored(self) -> tuple[int, ...]:
+        """The wheels (1-based) that a motor unit drives (none without a drivetrain)."""
+        return () if self.drivetrain is None else self.drivetrain.motored
+
     def unit_names(self) -> list[str]:
         names = [CHASSIS, *(f"wheel{i}" for i in range(1, self.n_wheels + 1)), DRIVER]
         names += [TERRAIN] if self.terrain is not None else []
-        return names + [SUSPENSION] if self.suspension is not None else names
+        names += [SUSPENSION] if self.suspension is not None else []
+        return names + [*(f"{MOTOR}{i}" for i in self.motored()), BATTERY] if self.drivetrain is not None else names
 
     def unit(self, name: str) -> UnitSpec:
         if name == CHASSIS:
@@ -129,6 +156,10 @@ class SystemSpec:
             return self.terrain_unit
         if name == SUSPENSION:
             return self.suspension_unit
+        if name == BATTERY:
+            return self.battery_unit
+        if name.startswith(MOTOR):
+            return self.motor_units.get(int(name[len(MOTOR):]), UnitSpec())
         return self.wheels[int(name[5:]) - 1]
 
     def fmu_path(self, name: str) -> Path:
@@ -136,7 +167,7 @@ class SystemSpec:
         spec = self.unit(name)
         if spec.fmu is not None:
             return Path(spec.fmu)
-        kind = name if name in NAMED_UNITS else "wheel"
+        kind = name.rstrip("0123456789") if name.startswith(("wheel", MOTOR)) else name
         return (self.fmu_dir or default_fmu_dir()) / DEFAULT_FMUS[kind]
 
     def contract_parameters(self, name: str) -> dict[str, float | str]:
@@ -148,6 +179,10 @@ class SystemSpec:
             return terrain_parameters(self.rover, self.terrain)
         if name == SUSPENSION:
             return suspension_parameters(self.rover, self.suspension)
+        if name == BATTERY:
+            return battery_parameters(self.drivetrain.battery)
+        if name.startswith(MOTOR):
+            return {n: getattr(self.drivetrain.motor, n) for n in drivetrain_ports.MOTOR_PARAMETERS}
         if name == CHASSIS:
             values = chassis_ports.parameter_values(self.rover.chassis)
             values["vx0"] = v0
@@ -185,9 +220,19 @@ def suspension_parameters(rover: Rover, law: DampingLaw) -> dict[str, float | in
     return values
 
 
+def battery_parameters(battery: Battery) -> dict[str, float]:
+    """The battery unit's parameters, by contract name (its charge in A s)."""
+    values = {n: getattr(battery, n) for n in drivetrain_ports.BATTERY_PARAMETERS if n != "capacity"}
+    return {**values, "capacity": battery.capacity}
+
+
 def contract_ports(name: str) -> dict[str, Port]:
-    """The contract ports of a unit by name (``chassis``, ``wheel<i>``, ``driver``, ``terrain`` or ``suspension``)."""
-    tables = {CHASSIS: chassis_ports.PORTS, DRIVER: driver_ports.PORTS, TERRAIN: terrain_ports.PORTS, SUSPENSION: suspension_ports.PORTS}
+    """The contract ports of a unit by name (``chassis``, ``wheel<i>``, ``driver``, ``terrain``, ``suspension``,
+    ``motor<i>`` or ``battery``)."""
+    tables = {CHASSIS: chassis_ports.PORTS, DRIVER: driver_ports.PORTS, TERRAIN: terrain_ports.PORTS, SUSPENSION: suspension_ports.PORTS,
+              BATTERY: drivetrain_ports.BATTERY_PORTS}
+    if name.startswith(MOTOR):
+        return {p.name: p for p in drivetrain_ports.MOTOR_PORTS}
     return {p.name: p for p in tables.get(name, wheel_ports.PORTS)}
 
 

@@ -20,6 +20,13 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
   whose ``wheel<i>.terrain_z`` and ``wheel<i>.ground_gravity`` (and with a
   soil map ``wheel<i>.ground.<soil name>``) feed wheel i and whose
   ``grade_pitch``, ``grade_roll`` feed the chassis;
+- with a drivetrain, motor i sits between the driver and wheel i: the driver's
+  torque feeds its ``torque_command``, wheel i's ``omega`` its ``omega``, and its
+  ``torque`` feeds wheel i's ``torque``; its ``power`` and ``demand.*`` feed the
+  battery's ``motor<i>.*``, whose ``torque_scale`` feeds every motor's. Every
+  motor and battery input holds its value of the communication point over the
+  step, so that the units' energy integrals are of the values exchanged and the
+  balance closes; the wheel's torque is extrapolated as before;
 - with a semi-active suspension, the chassis' ``wheel<i>.hub_vz`` and wheel
   i's ``vz_unsprung`` feed the suspension controller's ``wheel<i>.hub_vz``
   and ``wheel<i>.vz_unsprung``, and its ``wheel<i>.damping`` feeds wheel i's
@@ -42,6 +49,7 @@ from pathlib import Path
 from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, LAW_INPUTS, MAX_SEATS
 from driver_fmu.ports import NEXT_EVENT, PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
 from driver_fmu.schedule import PathProgram, decode_schedules, encode_schedules, tabulate
+from drivetrain_fmu.ports import DEMANDS
 from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
 
@@ -49,8 +57,10 @@ from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signa
 from ..fmi import FmuError, FmuFile, Variable
 from .inputs import DriveInputs
 from .spec import (
+    BATTERY,
     CHASSIS,
     DRIVER,
+    MOTOR,
     NAMED_UNITS,
     REQUIRED_WHEEL_INPUTS,
     REQUIRED_WHEEL_OUTPUTS,
@@ -63,12 +73,14 @@ from .spec import (
 )
 
 FORCES = ("Fx", "Fy", "Fz")
+_EXTRAPOLATED = "linear"  # a motor's torque reaches its wheel extrapolated over the step, as the driver's would
 LAW_PREDICTS = ("hub_vx", "hub_vy")  # the wheel inputs a wheel that gives its law extrapolates itself
 LAW_REPLACES = ("Fx", "Fy")  # the forces its law replaces at the chassis
 LAW_COUPLING = "law_coupling"  # the wheel parameter: 1 coupled through its law (the master holds LAW_PREDICTS)
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
+MOTOR_TO_BATTERY = ("power", *(f"demand.{d}" for d in DEMANDS))  # what the battery reads of each motor
 
 # Limits no rover state reaches; past them the run has diverged.
 HUB_POSITION_BOUND = 100.0  # [m]
@@ -181,12 +193,13 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
 
 def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False, soil_map: bool = False,
                        closed_loop: Sequence[str] = (), holds: bool = False, path: bool = False, suspension: bool = False,
-                       seats: int = MAX_SEATS) -> list[tuple[str, str, bool]]:
+                       seats: int = MAX_SEATS, motored: Sequence[int] = ()) -> list[tuple[str, str, bool]]:
     """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
     optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``: with its soil map;
     ``closed_loop``: the chassis signals the driver's holds and path follower read, ``holds``: it holds a speed
     or a yaw rate, ``path``: it follows a path;
-    ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations are recorded."""
+    ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations are recorded;
+    ``motored``: the wheels a motor drives."""
     contract = contract_ports(name)
     if name == CHASSIS:
         wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
@@ -208,6 +221,15 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
                               *(["yaw_rate_target"] if "yaw_rate" in closed_loop else [])]
         wanted += [(p, "output", False) for p in diagnostics_wanted]
         return wanted + [(c, "input", True) for c in closed_loop]
+    if name == BATTERY:
+        wanted = [(f"{MOTOR}{i}.{p}", "input", True) for i in motored for p in MOTOR_TO_BATTERY]
+        return wanted + [("torque_scale", "output", True), ("soc", "output", True)] + [
+            (p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in ("torque_scale", "soc")]
+    if name.startswith(MOTOR):
+        wanted = [(p, "input", True) for p in ("torque_command", "omega", "torque_scale")]
+        required = ("torque", *MOTOR_TO_BATTERY)
+        wanted += [(p, "output", True) for p in required]
+        return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in required]
     if name == TERRAIN:
         wanted = [(p, "input", True) for p in POSE]
         wanted += [(f"wheel{i}.{p}", "output", True) for i in range(1, n + 1) for p in GROUND_INPUTS]
@@ -219,6 +241,7 @@ def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: 
     wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
     wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
     wanted += [("damping", "input", True), ("vz_unsprung", "output", True)] if suspension else []
+    wanted += [("omega", "output", True)] if int(name[5:]) in motored else []
     wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
     wanted += [(p, "output", False) for p in LAW_INPUTS]
     if diagnostics:
@@ -336,7 +359,7 @@ def _unit(name: str, spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuF
     found: dict[str, Port] = {}
     ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
                                       soil_map=spec.soil_map, closed_loop=inputs.closed_loop, holds=inputs.holds, path=inputs.path is not None,
-                                      suspension=spec.suspension is not None, seats=len(spec.seats))
+                                      suspension=spec.suspension is not None, seats=len(spec.seats), motored=spec.motored())
     for port_name, causality, required in ports_wanted:
         mapping = unit_spec.mapping(port_name)
         if not required and mapping.variable not in fmu.variables:
@@ -413,6 +436,8 @@ def _wiring(spec: SystemSpec, inputs: DriveInputs, ports: dict[str, dict[str, Po
             connections.append(_connect(name, ports[name]["vz_unsprung"], SUSPENSION, controller[f"{name}.vz_unsprung"], predictor="hold"))
             connections.append(_connect(SUSPENSION, controller[f"{name}.damping"], name, ports[name]["damping"]))
             signals.append(_signal(f"{name}.damping", SUSPENSION, controller[f"{name}.damping"]))
+    if spec.drivetrain is not None:
+        _wire_drivetrain(spec, ports, connections, signals)
     # the driver extrapolates the rates to mid-step itself, and its continuous outputs are
     # predicted over the step where they are used (driver_fmu.fmu)
     connections += [_connect(CHASSIS, chassis[c], DRIVER, ports[DRIVER][c], predictor="hold") for c in inputs.closed_loop]
@@ -435,8 +460,14 @@ def _wire_wheel(name: str, spec: SystemSpec, inputs: DriveInputs, ports: dict[st
     if law:
         connections += [_connect(name, wheel[p], CHASSIS, chassis[f"{name}.{p}"]) for p in LAW_INPUTS]
     driver_sources = ("drive_torque" if inputs.holds else "torque", "drive_steer" if inputs.path is not None else "steer")
+    motor = f"{MOTOR}{name[5:]}"
     for s, source in zip(DRIVER_SIGNALS, driver_sources):
-        connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
+        if s == "torque" and motor in ports:
+            connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], motor, ports[motor]["torque_command"], predictor="hold"))
+            connections.append(_connect(motor, ports[motor]["torque"], name, wheel[s], predictor=_EXTRAPOLATED))
+            connections.append(_connect(name, wheel["omega"], motor, ports[motor]["omega"], predictor="hold"))
+        else:
+            connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
     if spec.terrain is not None:
         terrain = ports[TERRAIN]
         for g in GROUND_INPUTS + (tuple(f"ground.{f}" for f in SOIL_FIELDS) if spec.soil_map else ()):
@@ -445,3 +476,15 @@ def _wire_wheel(name: str, spec: SystemSpec, inputs: DriveInputs, ports: dict[st
     signals += [_signal(f"{name}.{p.contract}", name, p) for p in wheel.values()
                 if p.variable.causality == "output" and p.contract not in LAW_INPUTS]
     signals += [_signal(f"{name}.{s}", name, wheel[s]) for s in DRIVER_SIGNALS]
+
+
+def _wire_drivetrain(spec: SystemSpec, ports: dict[str, dict[str, Port]], connections: list[Connection], signals: list[Signal]) -> None:
+    """The motors' connections with the battery, and the signals of both (the module docstring says which)."""
+    battery = ports[BATTERY]
+    for i in spec.motored():
+        motor = f"{MOTOR}{i}"
+        connections += [_connect(motor, ports[motor][p], BATTERY, battery[f"{motor}.{p}"], predictor="hold") for p in MOTOR_TO_BATTERY]
+        connections.append(_connect(BATTERY, battery["torque_scale"], motor, ports[motor]["torque_scale"], predictor="hold"))
+        signals += [_signal(f"{motor}.{p.contract}", motor, p) for p in ports[motor].values()
+                    if p.variable.causality == "output" and not p.contract.startswith("demand.")]
+    signals += [_signal(f"{BATTERY}.{p.contract}", BATTERY, p) for p in battery.values() if p.variable.causality == "output"]

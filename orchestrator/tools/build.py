@@ -360,7 +360,8 @@ def fmus_up_to_date(out_dir: str | Path = "fmus", fmi_version: int = 2) -> bool:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="build-fmus", description="Build the rover's FMUs: Chassis, WheelSuspension, DriverSchedule, Terrain, SuspensionController, Motor and Battery"
+        prog="build-fmus", description="Build the rover's FMUs: Chassis, WheelSuspension, DriverSchedule, Terrain,"
+                                          " SuspensionController, Motor and Battery"
         " (FMI 2.0 co-simulation).")
     parser.add_argument("--out", default=None, help="output folder (default: fmus/, for FMI 3.0 fmus3/)")
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
