@@ -19,6 +19,7 @@ from .scenario import ScenarioError
 
 def _static(args: argparse.Namespace) -> int:
     from ..rover.static import format_grade_table, format_static_table, grade_table, static_table
+    from .scenario import load_scenario
 
     for n in args.wheels:
         if n < 4 or n % 2:
@@ -28,9 +29,22 @@ def _static(args: argparse.Namespace) -> int:
             return _usage_error(f"--grade: expected grades within 0..45 deg, got {deg:g}")
     if not 0.0 < args.slip_limit <= 1.0:
         return _usage_error(f"--slip-limit: expected a slip within (0, 1], got {args.slip_limit:g}")
+    if (args.drivetrain or args.speed_kmh is not None) and not args.grade:
+        return _usage_error("--drivetrain, --speed-kmh: the motors' limits are on climbs: give --grade")
+    if args.speed_kmh is not None and not (math.isfinite(args.speed_kmh) and args.speed_kmh > 0.0):
+        return _usage_error(f"--speed-kmh: expected a positive speed, got {args.speed_kmh:g}")
+    drivetrain = None
+    if args.drivetrain:
+        spec = load_scenario(Path(args.drivetrain)).drivetrain_spec()
+        if spec is None:
+            return _usage_error(f"--drivetrain: {args.drivetrain} has no [drivetrain] section")
+        drivetrain = (spec.motor, spec.battery)
+    elif args.speed_kmh is not None:
+        return _usage_error("--speed-kmh: the motor-limited gradeability needs --drivetrain SCENARIO")
     rows = static_table(tuple(args.wheels))
     if args.grade:
-        grades = grade_table(args.wheels, args.grade, args.slip_limit)
+        grades = grade_table(args.wheels, args.grade, args.slip_limit, drivetrain=drivetrain,
+                             speed=None if args.speed_kmh is None else args.speed_kmh / 3.6)
         for row, climb in zip(rows, grades):
             row.update(climb)
         text = format_static_table(rows) + "\n\n" + format_grade_table(grades)
@@ -275,6 +289,9 @@ def _add_static(sub) -> None:
     static.add_argument("--grade", type=float, nargs="+", metavar="DEG",
                         help="steady straight climbs of these grades [deg]: T_grade, wheel loads, slips, and the gradeability (model §8)")
     static.add_argument("--slip-limit", type=float, default=1.0, help="slip limit of the gradeability (default 1, the soil's limit)")
+    static.add_argument("--drivetrain", metavar="SCENARIO", help="the motors and the battery of this scenario file's [drivetrain], on"
+                        " every wheel: each grade's top speed (top_speed_kmh) and, with --speed-kmh, the motor-limited gradeability")
+    static.add_argument("--speed-kmh", type=float, help="speed of the motor-limited gradeability (gradeability_motor_deg) [km/h]")
     static.add_argument("--json", action="store_true", help="print JSON instead of a table")
     static.set_defaults(handler=_static)
 

@@ -1,4 +1,5 @@
-"""Static analysis: the wheel at its static load (the thesis' §5.1, Table 5.4), steady climbs and gradeability (model §7-8)."""
+"""Static analysis: the wheel at its static load (the thesis' §5.1, Table 5.4), steady climbs and gradeability (model §7-8),
+and with a drivetrain the motors' limits on them (model §13)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq, fsolve
 
+from drivetrain_fmu.battery import Battery
+from drivetrain_fmu.motor import Motor, demand
 from wheel_fmu.soil import contact, traction
 from wheel_fmu.steady import steady_point
 
@@ -191,8 +194,66 @@ def gradeability(rover: Rover, slip_limit: float = 1.0) -> float:
     return low
 
 
-def grade_table(wheel_counts: Sequence[int], grades_deg: Sequence[float], slip_limit: float = 1.0) -> list[dict]:
-    """Per configuration: its gradeability and, per grade, T_grade, loads and slips (JSON-able; slips None where infeasible)."""
+class MotorClimb(NamedTuple):
+    """A steady climb at ``speed`` with a motor on every wheel: what the motors do, and whether they can (model §13)."""
+
+    climb: SteadyClimb
+    speed: float  # [m/s]
+    motor_torque: float  # shaft torque, equal on every wheel [N m]
+    motor_speed: tuple[float, ...]  # shaft speed of each wheel's motor [rad/s]
+    bus_power: float  # every motor's electrical power and the hotel load [W]
+    within: bool  # every motor inside its envelope and the bus within the battery's discharge limit
+
+
+def motor_climb(rover: Rover, motor: Motor, battery: Battery, grade: float, speed: float) -> MotorClimb:
+    """The steady climb of ``grade`` [rad] at ``speed`` [m/s] (every wheel at T_grade, each at its slip) through
+    ``motor`` on every wheel, fed by ``battery`` at its initial charge."""
+    climb = steady_climb(rover, grade)
+    wheel_speeds = [speed / (w.wheel_radius * (1.0 - s)) if math.isfinite(s) and s < 1.0 else math.inf
+                    for w, s in zip(rover.wheels, climb.slip)]
+    tau = climb.torque / motor.gear_ratio
+    shaft = tuple(motor.gear_ratio * omega for omega in wheel_speeds)
+    inside = climb.feasible and all(abs(tau) <= motor.torque_limit(w) * (1.0 + 1e-12) for w in shaft)
+    bus = sum(demand(motor, climb.torque, omega).at(1.0) for omega in wheel_speeds) + battery.hotel_load if inside else math.inf
+    return MotorClimb(climb, speed, tau, shaft, bus, inside and bus <= battery.deliverable_power(battery.initial_soc))
+
+
+def top_speed(rover: Rover, motor: Motor, battery: Battery, grade: float) -> float:
+    """The fastest steady climb of ``grade`` [rad] the motors and the battery allow [m/s] (0 where none does)."""
+    fastest = rover.wheels[0].wheel_radius * motor.max_speed / motor.gear_ratio  # no slip, the motor at omega_max
+    if not motor_climb(rover, motor, battery, grade, 1e-9).within:
+        return 0.0
+    low, high = 0.0, fastest
+    while high - low > 1e-9 * fastest:
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if motor_climb(rover, motor, battery, grade, mid).within else (low, mid)
+    return low
+
+
+def motor_gradeability(rover: Rover, motor: Motor, battery: Battery, speed: float, slip_limit: float = 1.0) -> float:
+    """The steepest grade [rad] the rover climbs steadily at ``speed`` [m/s] with the motors and the battery inside
+    their limits and every wheel at slip <= ``slip_limit``."""
+
+    def climbs(grade: float) -> bool:
+        point = motor_climb(rover, motor, battery, grade, speed)
+        return point.within and max(point.climb.slip) <= slip_limit
+
+    low, high = 0.0, gradeability(rover, slip_limit)
+    if not climbs(low):
+        return 0.0
+    if climbs(high):
+        return high
+    while high - low > 1e-7:
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if climbs(mid) else (low, mid)
+    return low
+
+
+def grade_table(wheel_counts: Sequence[int], grades_deg: Sequence[float], slip_limit: float = 1.0, *,
+                drivetrain: tuple[Motor, Battery] | None = None, speed: float | None = None) -> list[dict]:
+    """Per configuration: its gradeability and, per grade, T_grade, loads and slips (JSON-able; slips None where infeasible).
+    With a ``drivetrain`` (a motor on every wheel, the battery), also the fastest steady climb of each grade
+    (``top_speed_kmh``) and at ``speed`` [m/s] the motor-limited gradeability and each grade's motor torque and speeds."""
     rows = []
     for n in wheel_counts:
         rover = Rover.default(n)
@@ -201,13 +262,22 @@ def grade_table(wheel_counts: Sequence[int], grades_deg: Sequence[float], slip_l
             p = steady_climb(rover, math.radians(deg))
             climbs.append({"grade_deg": deg, "T_grade": p.torque, "wheel_load": list(p.wheel_load),
                            "slip": [s if math.isfinite(s) else None for s in p.slip], "feasible": p.feasible})
-        rows.append({"n_wheels": n, "slip_limit": slip_limit, "gradeability_deg": math.degrees(gradeability(rover, slip_limit)),
-                     "grades": climbs})
+            if drivetrain is not None:
+                climbs[-1]["top_speed_kmh"] = 3.6 * top_speed(rover, *drivetrain, math.radians(deg))
+                if speed is not None:
+                    m = motor_climb(rover, *drivetrain, math.radians(deg), speed)
+                    climbs[-1].update(motor_torque=m.motor_torque, motor_speed=list(m.motor_speed) if m.climb.feasible else None,
+                                      bus_power=m.bus_power if m.within else None, within_motor_limits=m.within)
+        row = {"n_wheels": n, "slip_limit": slip_limit, "gradeability_deg": math.degrees(gradeability(rover, slip_limit)), "grades": climbs}
+        if drivetrain is not None and speed is not None:
+            row.update(speed_kmh=3.6 * speed, gradeability_motor_deg=math.degrees(motor_gradeability(rover, *drivetrain, speed, slip_limit)))
+        rows.append(row)
     return rows
 
 
 def format_grade_table(rows: list[dict]) -> str:
-    lines = [f"{'N':>3} {'grade [deg]':>11} {'T_grade [N m]':>14} {'W front..rear [N]':>28} {'slip front..rear':>24}"]
+    top = f" {'top [km/h]':>9}" if rows and rows[0]["grades"] and "top_speed_kmh" in rows[0]["grades"][0] else ""
+    lines = [f"{'N':>3} {'grade [deg]':>11} {'T_grade [N m]':>14} {'W front..rear [N]':>28} {'slip front..rear':>24}{top}"]
     for row in rows:
         n = row["n_wheels"]
         for c in row["grades"]:
@@ -215,6 +285,9 @@ def format_grade_table(rows: list[dict]) -> str:
             slips = c["slip"]
             load_text = f"{loads[0]:.0f} .. {loads[n - 1]:.0f}"
             slip_text = "cannot climb" if not c["feasible"] else f"{slips[0]:.3f} .. {slips[n - 1]:.3f}"
-            lines.append(f"{n:>3} {c['grade_deg']:>11.1f} {c['T_grade']:>14.1f} {load_text:>28} {slip_text:>24}")
+            top = f" {c['top_speed_kmh']:>9.2f}" if "top_speed_kmh" in c else ""
+            lines.append(f"{n:>3} {c['grade_deg']:>11.1f} {c['T_grade']:>14.1f} {load_text:>28} {slip_text:>24}{top}")
         lines.append(f"{n:>3} gradeability at slip <= {row['slip_limit']:g}: {row['gradeability_deg']:.2f} deg")
+        if "gradeability_motor_deg" in row:
+            lines.append(f"{n:>3} gradeability with the motors at {row['speed_kmh']:g} km/h: {row['gradeability_motor_deg']:.2f} deg")
     return "\n".join(lines)
