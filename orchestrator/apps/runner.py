@@ -21,7 +21,7 @@ from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
 from ..rover.ride import RideMetrics, ride_figures
 from ..rover.run import STEP_CONTROL, run_cosimulation
-from ..rover.spec import SystemSpec, default_fmu_dir
+from ..rover.spec import BATTERY, SystemSpec, default_fmu_dir
 from ..rover.static import format_static_table, static_table
 from ..rover.steering_figures import plot_steering_run
 from ..rover.terrain_figures import animate_run, plot_terrain_run
@@ -32,12 +32,13 @@ from .scenario import Scenario, ScenarioError
 CHECKPOINT_FILE = "checkpoint.pkl"
 STEP_KEYS = ("steps", "rejected_steps", "kept_over_tolerance", "min_step_used", "max_step_used")  # what the run's steps were, for summary.json
 TERMINATION_KEYS = ("terminated_by", "terminated_at")  # where a unit ended the run
+BATTERY_EMPTY = "battery empty"  # the status of a run the rover's battery ended
 
 
 @dataclass
 class RunOutcome:
     out_dir: Path
-    status: str  # "ok", "failed" or "terminated by UNIT" (a unit ended the run: complete, exit 0)
+    status: str  # "ok", "failed", "battery empty" or "terminated by UNIT" (a unit ended the run: complete, exit 0)
     reason: str | None
     summary: dict[str, Any]
     result: RunResult | None
@@ -132,6 +133,8 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
             )
             result = _cosimulate(scenario, system, inputs, settings, summary)
             status, reason = run_status(summary)
+            if system.drivetrain is not None and summary.get("terminated_by") == BATTERY:  # it ends a run only when empty (model §13)
+                status, reason = BATTERY_EMPTY, f"the battery was empty at t = {summary['terminated_at']:.6g} s"
     except CoSimulationError as exc:
         status, reason = "failed", str(exc)
         summary["fmus"] = exc.result.metadata.get("fmus")
@@ -153,6 +156,9 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
 
 def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, summary: dict[str, Any]) -> RunResult:
     """The monolithic reference of ``scenario``, written to ``csv``; its key figures into ``summary``."""
+    if scenario.drivetrain is not None:
+        raise ScenarioError(scenario.file, "drivetrain", "the monolithic reference (--reference) does not solve the drivetrain yet;"
+                            " run without --reference, or drop [drivetrain]")
     if scenario.parameter_events():
         raise ScenarioError(scenario.file, "events", "parameter events are not supported by --reference (motor failures are)")
     if any(u.get("fmu") for u in scenario.units.values()):
@@ -302,7 +308,7 @@ def run_status(metadata: dict[str, Any]) -> tuple[str, str | None]:
 
 def finished(status: str) -> bool:
     """Whether a run of ``status`` ran as it should: to its end, or to where a unit ended it."""
-    return status == "ok" or status.startswith("terminated by ")
+    return status in ("ok", BATTERY_EMPTY) or status.startswith("terminated by ")
 
 
 def _rover_wheels(result: RunResult) -> int | None:

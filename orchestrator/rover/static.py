@@ -213,30 +213,60 @@ def motor_climb(rover: Rover, motor: Motor, battery: Battery, grade: float, spee
                     for w, s in zip(rover.wheels, climb.slip)]
     tau = climb.torque / motor.gear_ratio
     shaft = tuple(motor.gear_ratio * omega for omega in wheel_speeds)
-    inside = climb.feasible and all(abs(tau) <= motor.torque_limit(w) * (1.0 + 1e-12) for w in shaft)
-    bus = sum(demand(motor, climb.torque, omega).at(1.0) for omega in wheel_speeds) + battery.hotel_load if inside else math.inf
-    return MotorClimb(climb, speed, tau, shaft, bus, inside and bus <= battery.deliverable_power(battery.initial_soc))
+    inside = bool(climb.feasible and all(abs(tau) <= motor.torque_limit(w) * (1.0 + 1e-12) for w in shaft))
+    bus = sum(demand(motor, climb.torque, omega).at(1.0) for omega in wheel_speeds) + battery.hotel_load if climb.feasible else math.inf
+    return MotorClimb(climb, speed, tau, shaft, bus, bool(inside and bus <= battery.deliverable_power(battery.initial_soc)))
 
 
-def top_speed(rover: Rover, motor: Motor, battery: Battery, grade: float) -> float:
-    """The fastest steady climb of ``grade`` [rad] the motors and the battery allow [m/s] (0 where none does)."""
+def envelope_torques(rover: Rover, motor: Motor, grade: float, speed: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Each wheel's torque [N m] and slip with its motor at the envelope while the rover moves at ``speed`` [m/s] on
+    ``grade`` [rad] (the thesis' soil model): T_i = G tau_lim(G omega_i), omega_i = v / (r (1 - s_i)), s_i the slip
+    at which wheel i develops T_i / r. Wheels at high slip turn faster and get less torque where power limits."""
+    weights = _loads_on_grade(rover, grade)[0]
+    torques, slips = [], []
+    for w, load in zip(rover.wheels, weights):
+        def shortfall(torque: float, w=w, load=load) -> float:
+            s = steady_slip(w, load, torque / w.wheel_radius)
+            if not (math.isfinite(s) and s < 1.0):
+                return 1.0  # beyond what the soil carries: more than the envelope can be
+            return torque - motor.gear_ratio * motor.torque_limit(motor.gear_ratio * speed / (w.wheel_radius * (1.0 - s)))
+
+        full = motor.gear_ratio * motor.max_torque
+        torque = full if shortfall(full) <= 0.0 else (0.0 if shortfall(0.0) >= 0.0 else brentq(shortfall, 0.0, full, xtol=1e-10))
+        torques.append(torque)
+        slips.append(steady_slip(w, load, torque / w.wheel_radius))
+    return tuple(torques), tuple(slips)
+
+
+def top_speed(rover: Rover, motor: Motor, grade: float) -> float:
+    """The envelope's speed on ``grade`` [rad] [m/s]: the steady climb with every motor at its envelope (the fastest the
+    motors allow, where a speed hold asking for more settles); 0 where even full torque does not climb."""
+    weights = _loads_on_grade(rover, grade)[0]
+    ch = rover.chassis
+    resistance = 0.0
+    for w, load in zip(rover.wheels, weights):
+        patch = contact(load, w.wheel_radius, w.wheel_width, w.soil)
+        resistance += patch.compaction_resistance + patch.bulldozing_resistance
+    need = ch.planar_mass * ch.gravity * math.sin(grade) + resistance
+
+    def surplus(speed: float) -> float:
+        torques = envelope_torques(rover, motor, grade, speed)[0]
+        return sum(t / w.wheel_radius for t, w in zip(torques, rover.wheels)) - need
+
     fastest = rover.wheels[0].wheel_radius * motor.max_speed / motor.gear_ratio  # no slip, the motor at omega_max
-    if not motor_climb(rover, motor, battery, grade, 1e-9).within:
+    if surplus(0.0) < 0.0:
         return 0.0
-    low, high = 0.0, fastest
-    while high - low > 1e-9 * fastest:
-        mid = 0.5 * (low + high)
-        low, high = (mid, high) if motor_climb(rover, motor, battery, grade, mid).within else (low, mid)
-    return low
+    return fastest if surplus(fastest) >= 0.0 else brentq(surplus, 0.0, fastest, xtol=1e-10)
 
 
 def motor_gradeability(rover: Rover, motor: Motor, battery: Battery, speed: float, slip_limit: float = 1.0) -> float:
-    """The steepest grade [rad] the rover climbs steadily at ``speed`` [m/s] with the motors and the battery inside
-    their limits and every wheel at slip <= ``slip_limit``."""
+    """The steepest grade [rad] the rover climbs steadily at ``speed`` [m/s] with the motors inside their envelope,
+    the bus within the battery's discharge limit and every wheel at slip <= ``slip_limit``."""
 
     def climbs(grade: float) -> bool:
         point = motor_climb(rover, motor, battery, grade, speed)
-        return point.within and max(point.climb.slip) <= slip_limit
+        return (top_speed(rover, motor, grade) >= speed and point.bus_power <= battery.deliverable_power(battery.initial_soc)
+                and point.climb.feasible and max(point.climb.slip) <= slip_limit)
 
     low, high = 0.0, gradeability(rover, slip_limit)
     if not climbs(low):
@@ -263,7 +293,7 @@ def grade_table(wheel_counts: Sequence[int], grades_deg: Sequence[float], slip_l
             climbs.append({"grade_deg": deg, "T_grade": p.torque, "wheel_load": list(p.wheel_load),
                            "slip": [s if math.isfinite(s) else None for s in p.slip], "feasible": p.feasible})
             if drivetrain is not None:
-                climbs[-1]["top_speed_kmh"] = 3.6 * top_speed(rover, *drivetrain, math.radians(deg))
+                climbs[-1]["top_speed_kmh"] = 3.6 * top_speed(rover, drivetrain[0], math.radians(deg))
                 if speed is not None:
                     m = motor_climb(rover, *drivetrain, math.radians(deg), speed)
                     climbs[-1].update(motor_torque=m.motor_torque, motor_speed=list(m.motor_speed) if m.climb.feasible else None,
