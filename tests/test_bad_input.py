@@ -60,7 +60,7 @@ SCENARIO_CASES = [
     ("steering input without steering", edit('steering = "front"', 'steering = "none"'),
      "inputs.steer.values_deg: the vehicle has steering = 'none', which does not steer: the steering input must stay 0"),
     ("missing FMU", BASE + '\n[units.wheel3]\nfmu = "nope.fmu"\n', "units.wheel3.fmu: expected an FMU file"),
-    ("a unit the rover lacks", BASE + '\n[units.wheel9]\nfmu = "default"\n', "units.wheel9: expected 'chassis', 'terrain', 'suspension' or wheel1..wheel6"),
+    ("a unit the rover lacks", BASE + '\n[units.wheel9]\nfmu = "default"\n', "units.wheel9: expected 'chassis', 'terrain', 'suspension', 'battery', wheel1..wheel6 or motor1..motor6"),
     ("a port map entry of the wrong type", BASE + "\n[units.wheel2.port_map]\nhub_vx = 3\n",
      "units.wheel2.port_map.hub_vx: expected a variable name or a table { variable, scale, offset }, got 3"),
     ("a zero port scale", BASE + '\n[units.wheel2.port_map]\nsteer = { variable = "steer", scale = 0.0 }\n',
