@@ -28,6 +28,7 @@ import bisect
 import math
 from typing import Any
 
+from fmu_common.held import HeldValues
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
@@ -84,7 +85,7 @@ class _Hold:
         self.integral, self.previous, self.previous_step = state
 
 
-class DriverSchedule(PortSlave):
+class DriverSchedule(HeldValues, PortSlave):
     """Torque and steering of every wheel over time, from a JSON schedule parameter or its table of
     Real parameters, with optional speed and yaw-rate holds and a path follower."""
 
@@ -93,7 +94,6 @@ class DriverSchedule(PortSlave):
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:
-        self._values: dict[str, Any] = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._program: DriverProgram | None = None
         self._time = 0.0
         self._stop_time = NO_EVENT
@@ -109,7 +109,7 @@ class DriverSchedule(PortSlave):
     def getter(self, port: Port):
         name = port.name
         if port.causality != "output":
-            return lambda: self._values[name]
+            return self.held_getter(port)
         if name == NEXT_EVENT:
             return self._next_event_time
         if not name.startswith("wheel"):
@@ -125,21 +125,14 @@ class DriverSchedule(PortSlave):
             return lambda: self._drive_steer(index)
         return lambda: self._torque(index, closed_loop=signal == "drive_torque")
 
-    def setter(self, port: Port):
-        if port.causality == "output":
-            return None
+    def changed(self, port: Port) -> None:
         name = port.name
-
-        def set_value(value: Any) -> None:
-            self._values[name] = value
-            if name == "schedule" or name.startswith("table."):
-                self._program = None
-            if port.causality == "parameter":
-                self._target_cache = None
-            if name in (*SPEED_HOLD_PARAMETERS, *YAW_HOLD_PARAMETERS):
-                self._gains_cache.clear()
-
-        return set_value
+        if name == "schedule" or name.startswith("table."):
+            self._program = None
+        if port.causality == "parameter":
+            self._target_cache = None
+        if name in (*SPEED_HOLD_PARAMETERS, *YAW_HOLD_PARAMETERS):
+            self._gains_cache.clear()
 
     @property
     def program(self) -> DriverProgram:

@@ -67,6 +67,13 @@ class Battery:
             return self.max_discharge_power
         return min(self.max_discharge_power, self.open_circuit_voltage(soc) ** 2 / (4.0 * self.internal_resistance))
 
+    def terminal_power(self, motor_power: float) -> tuple[float, float]:
+        """(what the terminals give, what the brakes dissipate) [W] for the motors' electrical power
+        ``motor_power`` [W] and the hotel load: regeneration beyond P_chg goes to the brakes."""
+        bus = motor_power + self.hotel_load
+        terminal = max(bus, -self.max_charge_power)
+        return terminal, terminal - bus
+
     def current(self, terminal_power: float, soc: float) -> float:
         """I [A], the smaller root of (V_oc - R_b I) I = P (positive discharging); raises ValueError without a real root."""
         v = self.open_circuit_voltage(soc)
@@ -114,9 +121,7 @@ def bus_step(battery: Battery, motor_power: float, soc: float, step: float) -> B
     """The bus over ``step`` [s] with the motors' electrical power ``motor_power`` [W] held:
     regeneration beyond P_chg goes to the brakes; the charge follows dSoC/dt = -I/Q (midpoint rule),
     and the cell power, the resistive loss and the terminal power agree at that midpoint exactly."""
-    bus = motor_power + battery.hotel_load
-    terminal = max(bus, -battery.max_charge_power)
-    brake = terminal - bus
+    terminal, brake = battery.terminal_power(motor_power)
     half = soc - battery.current(terminal, soc) * 0.5 * step / battery.capacity
     current = battery.current(terminal, half)
     loss = battery.internal_resistance * current * current

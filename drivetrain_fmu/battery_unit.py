@@ -6,6 +6,7 @@ False: fmi2Discard with fmi2Terminated); the run ends there, complete, as "batte
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from typing import Any
 
 from fmu_common.ports import Port
@@ -17,6 +18,7 @@ from .motor import PowerDemand
 from .ports import BATTERY_ENERGIES, BATTERY_PARAMETERS, BATTERY_PORTS, DEMANDS, MAX_MOTORS
 
 PORTS = BATTERY_PORTS
+_TERMINAL = frozenset(("bus_power", "brake_power", "current", "voltage"))
 
 
 class Battery(AlgebraicUnit):
@@ -25,6 +27,7 @@ class Battery(AlgebraicUnit):
     description = f"Battery and bus for up to {MAX_MOTORS} motors: state of charge, limits, common torque scale (model §13)"
     ports = BATTERY_PORTS
     energies = tuple(BATTERY_ENERGIES)
+    vector_outputs = tuple(p.name for p in PORTS if p.causality == "output")
 
     def __init__(self, **kwargs: Any) -> None:
         self._battery: BatteryParams | None = None
@@ -49,32 +52,20 @@ class Battery(AlgebraicUnit):
     def motor_power(self) -> float:
         return sum(float(self._values[f"motor{i}.power"]) for i in range(1, MAX_MOTORS + 1))
 
-    def scale(self) -> float:
-        v = self._values
-        demands = [PowerDemand(*(float(v[f"motor{i}.demand.{d}"]) for d in DEMANDS)) for i in range(1, MAX_MOTORS + 1)]
-        return torque_scale(demands, self.battery.hotel_load, self.battery.deliverable_power(self.soc))
-
-    def terminal(self) -> dict[str, float]:
+    def outputs(self, asked: Collection[str]) -> dict[str, float]:
+        """The state of charge and the energy left, and the torque scale and the terminal's values where asked."""
         battery, soc = self.battery, self.soc
-        bus = self.motor_power() + battery.hotel_load
-        power = max(bus, -battery.max_charge_power)
-        current = battery.current(power, soc)
-        return {"bus_power": power, "brake_power": power - bus, "current": current,
-                "voltage": battery.open_circuit_voltage(soc) - battery.internal_resistance * current}
-
-    def getter(self, port: Port):
-        name = port.name
-        if port.causality != "output":
-            return lambda: self._values[name]
-        if name in self._energy:
-            return lambda: self._energy[name]
-        if name == "soc":
-            return lambda: self.soc
-        if name == "energy_left":
-            return lambda: self.battery.energy_left(self.soc)
-        if name == "torque_scale":
-            return self.scale
-        return lambda: self.terminal()[name]
+        values = {"soc": soc, "energy_left": battery.energy_left(soc)}
+        if "torque_scale" in asked:
+            v = self._values
+            demands = [PowerDemand(*(float(v[f"motor{i}.demand.{d}"]) for d in DEMANDS)) for i in range(1, MAX_MOTORS + 1)]
+            values["torque_scale"] = torque_scale(demands, battery.hotel_load, battery.deliverable_power(soc))
+        if not _TERMINAL.isdisjoint(asked):  # only then: before the motors' powers are set they need not have a current
+            power, brake = battery.terminal_power(self.motor_power())
+            current = battery.current(power, soc)
+            values.update(bus_power=power, brake_power=brake, current=current,
+                          voltage=battery.open_circuit_voltage(soc) - battery.internal_resistance * current)
+        return values
 
     def initialized(self) -> None:
         problems = self.battery.problems()

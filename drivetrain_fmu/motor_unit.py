@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from typing import Any
 
 from fmu_common.ports import Port
@@ -9,10 +10,10 @@ from fmu_common.ports import Port
 from .adapter import AlgebraicUnit
 from .motor import Motor as MotorParams
 from .motor import demand
-from .ports import DEMANDS, MOTOR_ENERGIES, MOTOR_PARAMETERS, MOTOR_PORTS
+from .ports import MOTOR_ENERGIES, MOTOR_PARAMETERS, MOTOR_PORTS
 
 PORTS = MOTOR_PORTS
-_OUTPUTS = ("torque", "motor_speed", "available_torque", "power", "loss_power", *(f"demand.{d}" for d in DEMANDS))
+_OUTPUTS = tuple(p.name for p in PORTS if p.causality == "output" and p.name not in MOTOR_ENERGIES)
 
 
 class Motor(AlgebraicUnit):
@@ -21,6 +22,7 @@ class Motor(AlgebraicUnit):
     description = "Drive motor with gear: torque-speed envelope, losses, regeneration (model §13)"
     ports = MOTOR_PORTS
     energies = tuple(MOTOR_ENERGIES)
+    vector_outputs = tuple(p.name for p in PORTS if p.causality == "output")
 
     def __init__(self, **kwargs: Any) -> None:
         self._motor: MotorParams | None = None
@@ -36,8 +38,8 @@ class Motor(AlgebraicUnit):
         if port.causality == "parameter":
             self._motor = None
 
-    def outputs(self) -> dict[str, float]:
-        """Every output but the energies, at the inputs set."""
+    def outputs(self, asked: Collection[str] = ()) -> dict[str, float]:
+        """Every output but the energies, at the inputs set (all are cheap: ``asked`` is not looked at)."""
         motor, v = self.motor, self._values
         omega = float(v["omega"])
         shaft_speed = motor.gear_ratio * omega
@@ -53,14 +55,6 @@ class Motor(AlgebraicUnit):
                 "available_torque": motor.gear_ratio * motor.torque_limit(shaft_speed),
                 "power": tau * shaft_speed + loss, "loss_power": loss,
                 "demand.mechanical": need.mechanical, "demand.copper": need.copper, "demand.idle": need.idle}
-
-    def getter(self, port: Port):
-        name = port.name
-        if port.causality != "output":
-            return lambda: self._values[name]
-        if name in self._energy:
-            return lambda: self._energy[name]
-        return lambda: self.outputs()[name]
 
     def initialized(self) -> None:
         problems = self.motor.problems()

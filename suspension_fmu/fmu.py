@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from fmu_common.held import HeldValues
 from fmu_common.ports import Port
 from fmu_common.slave import PortSlave
 
@@ -15,14 +16,13 @@ from .laws import LAWS, DampingLaw, damping_command
 from .ports import LAW_PARAMETERS, MAX_WHEELS, PORTS
 
 
-class SuspensionController(PortSlave):
+class SuspensionController(HeldValues, PortSlave):
     """Semi-active damping commands for up to MAX_WHEELS suspensions."""
 
     description = f"Semi-active suspension controller for up to {MAX_WHEELS} wheels: passive, skyhook, groundhook, hybrid (model §9)"
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:
-        self._values: dict[str, Any] = {p.name: p.start for p in PORTS if p.causality != "output"}
         self._law: DampingLaw | None = None
         super().__init__(**kwargs)
 
@@ -36,24 +36,15 @@ class SuspensionController(PortSlave):
         return self._law
 
     def getter(self, port: Port):
-        name = port.name
         if port.causality != "output":
-            return lambda: self._values[name]
-        wheel = name.split(".")[0]
+            return self.held_getter(port)
+        wheel = port.name.split(".")[0]
         return lambda: damping_command(self.law, self._values[f"{wheel}.passive_damping"], self._values[f"{wheel}.hub_vz"],
                                        self._values[f"{wheel}.vz_unsprung"])
 
-    def setter(self, port: Port):
-        if port.causality == "output":
-            return None
-        name = port.name
-
-        def set_value(value: Any) -> None:
-            self._values[name] = value
-            if port.causality == "parameter":
-                self._law = None
-
-        return set_value
+    def changed(self, port: Port) -> None:
+        if port.causality == "parameter":
+            self._law = None
 
     def initialized(self) -> None:
         self.law  # a bad law or bounds fail the initialization, not the first step  # noqa: B018

@@ -4,7 +4,7 @@ and with a drivetrain the motors' limits on them (model §13)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -183,15 +183,7 @@ def gradeability(rover: Rover, slip_limit: float = 1.0) -> float:
         point = steady_climb(rover, grade)
         return point.feasible and max(point.slip) <= slip_limit
 
-    low, high = 0.0, GRADE_LIMIT * (1.0 - 1e-9)
-    if not climbs(low):
-        return 0.0
-    if climbs(high):
-        return high
-    while high - low > 1e-7:
-        mid = 0.5 * (low + high)
-        low, high = (mid, high) if climbs(mid) else (low, mid)
-    return low
+    return _steepest(climbs, GRADE_LIMIT * (1.0 - 1e-9))
 
 
 class MotorClimb(NamedTuple):
@@ -268,7 +260,12 @@ def motor_gradeability(rover: Rover, motor: Motor, battery: Battery, speed: floa
         return (top_speed(rover, motor, grade) >= speed and point.bus_power <= battery.deliverable_power(battery.initial_soc)
                 and point.climb.feasible and max(point.climb.slip) <= slip_limit)
 
-    low, high = 0.0, gradeability(rover, slip_limit)
+    return _steepest(climbs, gradeability(rover, slip_limit))
+
+
+def _steepest(climbs: Callable[[float], bool], high: float) -> float:
+    """The steepest grade in [0, ``high``] [rad] where ``climbs`` holds (to 1e-7 rad; it holds below where it holds)."""
+    low = 0.0
     if not climbs(low):
         return 0.0
     if climbs(high):
