@@ -12,9 +12,12 @@ The closed loops act on the inputs set at t:
   scheduled rate's target is raised by the heading error to the rate's
   integral from the start heading (``yaw``);
 - with a path, ``wheel<i>.drive_steer`` is pure pursuit's steering at the
-  pose ``X``, ``Y``, ``yaw`` (:mod:`.path`).
+  pose ``X``, ``Y``, ``yaw`` (:mod:`.path`);
+- with ``traction_control`` = 1, ``wheel<i>.drive_torque`` is cut by the
+  fraction :mod:`.traction` finds from the slip ``wheel<i>.slip`` and the
+  spin ``wheel<i>.omega``.
 
-The integrals advance in ``do_step`` by the midpoint rule, the rate
+The hold integrals advance in ``do_step`` by the midpoint rule, the rate
 extrapolated to the middle of the step from its values at t and at the
 communication point before; the place on the path is searched from where it
 was found at the communication point before. ``next_event_time`` is the
@@ -41,11 +44,13 @@ from .ports import (
     PATH_PARAMETERS,
     PORTS,
     SPEED_HOLD_PARAMETERS,
+    TRACTION_PARAMETERS,
     YAW_HOLD_PARAMETERS,
     table_variable,
 )
 from .schedule import DriverProgram, decode_schedules, program_from_table
 from .steering import wheel_angles
+from .traction import TractionControl
 
 _NO_PATH = Pursuit(0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -90,7 +95,7 @@ class DriverSchedule(HeldValues, PortSlave):
     Real parameters, with optional speed and yaw-rate holds and a path follower."""
 
     description = (f"Driver of a lunar rover with up to {MAX_WHEELS} wheels: per-wheel torque and steering schedules,"
-                   " speed hold (model §8), yaw-rate hold and pure-pursuit path following")
+                   " speed hold (model §8), yaw-rate hold, traction control and pure-pursuit path following")
     ports = PORTS
 
     def __init__(self, **kwargs: Any) -> None:
@@ -104,6 +109,8 @@ class DriverSchedule(HeldValues, PortSlave):
         self._gains_cache: dict[str, PIGains] = {}
         self._pursuit_cache: tuple[tuple[float, ...], Pursuit, list[float]] | None = None
         self._target_cache: tuple[tuple[Any, ...], float] | None = None  # (time, yaw, start), scheduled yaw-rate target
+        self._traction: TractionControl | None = None
+        self._cuts = [0.0] * MAX_WHEELS  # the traction control's, a fraction of each wheel's command
         super().__init__(**kwargs)
 
     def getter(self, port: Port):
@@ -133,6 +140,8 @@ class DriverSchedule(HeldValues, PortSlave):
             self._target_cache = None
         if name in (*SPEED_HOLD_PARAMETERS, *YAW_HOLD_PARAMETERS):
             self._gains_cache.clear()
+        if name in TRACTION_PARAMETERS:
+            self._traction = None
 
     @property
     def program(self) -> DriverProgram:
@@ -146,6 +155,16 @@ class DriverSchedule(HeldValues, PortSlave):
             if self._program.path is not None:
                 self._program.path.path.check_lookahead(self._values["lookahead"])
         return self._program
+
+    @property
+    def traction(self) -> TractionControl | None:
+        """The traction control the parameters set, None when off."""
+        v = self._values
+        if v["traction_control"] == 0:
+            return None
+        if self._traction is None:
+            self._traction = TractionControl(*(v[n] for n in TRACTION_PARAMETERS[1:]))
+        return self._traction
 
     def _gains(self, which: str) -> PIGains:
         if which not in self._gains_cache:
@@ -200,6 +219,15 @@ class DriverSchedule(HeldValues, PortSlave):
         return angles[wheel] if wheel < len(angles) else 0.0
 
     def _torque(self, wheel: int, *, closed_loop: bool) -> float:
+        torque = self._command(wheel, closed_loop=closed_loop)
+        traction = self.traction
+        if not closed_loop or traction is None:
+            return torque
+        v = self._values
+        return traction.torque(torque, self._cuts[wheel], v[f"wheel{wheel + 1}.slip"], v[f"wheel{wheel + 1}.omega"])
+
+    def _command(self, wheel: int, *, closed_loop: bool) -> float:
+        """The schedule's torque, with the holds' when ``closed_loop``, before any traction control."""
         program = self.program
         if wheel >= len(program.torque):
             return 0.0
@@ -226,6 +254,11 @@ class DriverSchedule(HeldValues, PortSlave):
         v = self._values
         if self._start is None:
             self._start = (current_time, v["yaw"])
+        traction = self.traction
+        if traction is not None:  # on the command at the communication point, before the holds move on
+            for i in range(len(program.torque)):
+                command = self._command(i, closed_loop=True)
+                self._cuts[i] = traction.advance(self._cuts[i], command, v[f"wheel{i + 1}.slip"], v[f"wheel{i + 1}.omega"], step_size)
         if program.speed is not None:
             target = program.speed.at_communication_point(current_time)
             self._speed_hold.advance(self._gains("speed"), v["hold_torque0"], target, self._held_speed(), step_size)
@@ -238,7 +271,7 @@ class DriverSchedule(HeldValues, PortSlave):
 
     def internal_state(self) -> dict[str, Any]:
         return {"time": self._time, "speed": self._speed_hold.state(), "yaw": self._yaw_hold.state(), "progress": self._progress,
-                "start": self._start}
+                "start": self._start, "cuts": list(self._cuts)}
 
     def restore_internal_state(self, values: dict[str, Any]) -> None:
         self._time = values["time"]
@@ -246,3 +279,4 @@ class DriverSchedule(HeldValues, PortSlave):
         self._yaw_hold.restore(tuple(values["yaw"]))
         self._progress = values["progress"]
         self._start = None if values["start"] is None else tuple(values["start"])
+        self._cuts = list(values["cuts"])

@@ -14,6 +14,7 @@ from __future__ import annotations
 from fmu_common.ports import Port
 
 from .holds import DEFAULT_TORQUE_LIMIT
+from .traction import DEFAULT_GAIN, DEFAULT_RATE, DEFAULT_SLIP_TARGET, FULL_GAIN_SPIN
 
 MAX_WHEELS = 12
 TABLE_POINTS = 16  # breakpoints of the schedules' Real-parameter form
@@ -29,6 +30,7 @@ SPEED_HOLD_PARAMETERS = ("speed_gain", "speed_integral_gain", "torque_limit", "h
 YAW_HOLD_PARAMETERS = ("yaw_rate_gain", "yaw_rate_integral_gain", "heading_gain")
 DEFAULT_HEADING_GAIN = 0.5  # [1/s]
 PATH_PARAMETERS = ("lookahead", "max_steer")
+TRACTION_PARAMETERS = ("traction_control", "slip_target", "traction_control_rate", "traction_control_gain")
 POSE_INPUTS = ("X", "Y", "yaw")
 DEFAULT_LOOKAHEAD = 4.0  # [m]
 DEFAULT_MAX_STEER = 0.7853981633974483  # [rad], 45 deg
@@ -39,6 +41,7 @@ PATH_OUTPUTS = {
     "yaw_rate_target": ("rad/s", "Target of the yaw-rate hold: the schedule's, or a skid-steered path's (0 without a yaw-rate hold)"),
 }
 _CLOSED_LOOP = ("vx", "vy", "yaw_rate", *POSE_INPUTS)
+TRACTION_INPUTS = (("slip", "1", "longitudinal slip ratio"), ("omega", "rad/s", "spin rate"))  # per wheel
 NEXT_EVENT = "next_event_time"
 NO_EVENT = 1e300  # [s] next_event_time without a breakpoint ahead and without a stop time
 
@@ -52,7 +55,8 @@ PORTS: list[Port] = [
     *(
         Port(f"wheel{i}.drive_torque", "output", "N.m",
              f"Wheel {i} driving torque with the holds: the schedule plus its share of the speed hold's torque and its side's"
-             " of the yaw-rate hold's, continuous in time", depends_on=_CLOSED_LOOP)
+             " of the yaw-rate hold's, less the traction control's cut, continuous in time",
+             depends_on=(*_CLOSED_LOOP, *(f"wheel{i}.{signal}" for signal, _, _ in TRACTION_INPUTS)))
         for i in range(1, MAX_WHEELS + 1)
     ),
     *(
@@ -65,6 +69,8 @@ PORTS: list[Port] = [
     Port(NEXT_EVENT, "output", "s",
          "Time of the schedules' next breakpoint after the current communication point (the stop time, or 1e300, when none"
          " is ahead): a master with variable steps ends a step there", variability="discrete"),
+    *(Port(f"wheel{i}.{signal}", "input", unit, f"Wheel {i} {desc}, for the traction control", 0.0)
+      for i in range(1, MAX_WHEELS + 1) for signal, unit, desc in TRACTION_INPUTS),
     Port("vx", "input", "m/s", "Chassis longitudinal speed, for the speed hold", 0.0),
     Port("vy", "input", "m/s", "Chassis lateral speed, for the speed hold of a crab-steered rover", 0.0),
     Port("yaw_rate", "input", "rad/s", "Chassis yaw rate, for the yaw-rate hold", 0.0),
@@ -113,6 +119,17 @@ PORTS: list[Port] = [
     Port("yaw_rate_integral_gain", "parameter", "N.m/rad", "Yaw-rate hold integral gain [N m per rad]", 0.0, variability="fixed"),
     Port("heading_gain", "parameter", "1/s", "Yaw-rate hold: target increase per rad of heading behind the scheduled rate's integral",
          DEFAULT_HEADING_GAIN, variability="fixed"),
+    Port("traction_control", "parameter", "1",
+         "1 turns the traction control on: each wheel's drive_torque is cut while its slip ratio in the torque's direction runs"
+         " past slip_target (a Real, whole number: some tools set every parameter as a Real)", 0.0, variability="fixed"),
+    Port("slip_target", "parameter", "1", "Traction control: the slip ratio each wheel is held below", DEFAULT_SLIP_TARGET,
+         variability="fixed"),
+    Port("traction_control_rate", "parameter", "1/s",
+         "Traction control: rate of the cut's integral, the fraction of the command cut per second per unit of slip past the target",
+         DEFAULT_RATE, variability="fixed"),
+    Port("traction_control_gain", "parameter", "1",
+         "Traction control: the cut's proportional part, the fraction of the command cut per unit of slip past the target (fading"
+         f" below a spin of {FULL_GAIN_SPIN:g} rad/s)", DEFAULT_GAIN, variability="fixed"),
     Port("lookahead", "parameter", "m", "Path follower's look-ahead distance along the path", DEFAULT_LOOKAHEAD, variability="fixed"),
     Port("max_steer", "parameter", "rad", "Largest steering command of the path follower", DEFAULT_MAX_STEER, variability="fixed"),
 ]

@@ -159,6 +159,9 @@ def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, 
     if scenario.drivetrain is not None:
         raise ScenarioError(scenario.file, "drivetrain", "the monolithic reference (--reference) does not solve the drivetrain yet;"
                             " run without --reference, or drop [drivetrain]")
+    if scenario.driver.get("traction_control"):
+        raise ScenarioError(scenario.file, "driver.traction_control", "the monolithic reference (--reference) does not solve the traction"
+                            " control yet; run without --reference, or set traction_control = false")
     if scenario.parameter_events():
         raise ScenarioError(scenario.file, "events", "parameter events are not supported by --reference (motor failures are)")
     if any(u.get("fmu") for u in scenario.units.values()):

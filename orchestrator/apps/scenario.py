@@ -18,6 +18,7 @@ from typing import Any
 from chassis_fmu.ports import DEFAULT_SEATS, MAX_SEATS
 from driver_fmu.ports import DEFAULT_LOOKAHEAD
 from driver_fmu.steering import GEOMETRIES, TORQUE_STEERED
+from driver_fmu.traction import DEFAULT_GAIN, DEFAULT_RATE, DEFAULT_SLIP_TARGET
 from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
 from suspension_fmu.laws import LAWS
@@ -99,12 +100,23 @@ def _yaw_rate_schedule(table: Table) -> Schedule:
 
 _SPEED_SETTINGS = ("speed_bandwidth", "speed_gain", "speed_integral_gain")
 _YAW_SETTINGS = ("yaw_bandwidth", "yaw_rate_gain", "yaw_rate_integral_gain", "heading_gain")
+_TRACTION_SETTINGS = ("slip_target", "traction_control_rate", "traction_control_gain")
 
 
 def _driver_settings(table: Table, speed: bool, yaw: bool, path: bool) -> dict[str, float]:
     """``[driver]``: the speed hold's and the yaw-rate hold's bandwidths [rad/s] or gains, the
-    motor torque limit [N m] and the path follower's largest steering command ``max_steer_deg``."""
-    out = {}
+    motor torque limit [N m], the path follower's largest steering command ``max_steer_deg``, and
+    ``traction_control`` (true/false) with its ``slip_target``, ``traction_control_rate`` [1/s] and
+    ``traction_control_gain``."""
+    out: dict[str, float] = {}
+    if table.boolean("traction_control"):
+        out["traction_control"] = 1.0
+        out["slip_target"] = table.number("slip_target", DEFAULT_SLIP_TARGET, positive=True, maximum=0.99)
+        out["traction_control_rate"] = table.number("traction_control_rate", DEFAULT_RATE, positive=True)
+        out["traction_control_gain"] = table.number("traction_control_gain", DEFAULT_GAIN, minimum=0.0)
+    for key in _TRACTION_SETTINGS:
+        if table.has(key) and "traction_control" not in out:
+            raise table.error(key, "a traction-control setting needs traction_control = true")
     for key in (*_SPEED_SETTINGS, *_YAW_SETTINGS, "torque_limit", "max_steer_deg"):
         if not table.has(key):
             continue

@@ -15,6 +15,7 @@ from driver_fmu.holds import PIGains
 from driver_fmu.path import Path
 from driver_fmu.ports import DEFAULT_HEADING_GAIN
 from driver_fmu.schedule import Schedule
+from driver_fmu.traction import TractionControl
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,7 @@ class PathFollowing:
 @dataclass(frozen=True)
 class DriveInputs:
     """Torque and steering schedules of every wheel (index 0 is wheel 1), and optional speed
-    and yaw-rate holds and a path to follow."""
+    and yaw-rate holds, a path to follow and a traction control."""
 
     torque: tuple[Schedule, ...]
     steer: tuple[Schedule, ...]
@@ -65,6 +66,7 @@ class DriveInputs:
     speed_hold: SpeedHold | None = None
     yaw_hold: YawRateHold | None = None
     path: PathFollowing | None = None
+    traction: TractionControl | None = None
 
     def __post_init__(self) -> None:
         if len(self.torque) != len(self.steer):
@@ -84,6 +86,11 @@ class DriveInputs:
     def holds(self) -> bool:
         """Whether the driver adds a hold's torque (speed or yaw rate) to the schedules'."""
         return self.speed_hold is not None or self.yaw_hold is not None
+
+    @property
+    def closes_torque(self) -> bool:
+        """Whether the wheels get the driver's closed-loop ``drive_torque``: with a hold or the traction control."""
+        return self.holds or self.traction is not None
 
     @property
     def closed_loop(self) -> tuple[str, ...]:

@@ -22,6 +22,7 @@ from driver_fmu.holds import DEFAULT_TORQUE_LIMIT, DEFAULT_YAW_BANDWIDTH, speed_
 from driver_fmu.path import Path as DriverPath
 from driver_fmu.ports import DEFAULT_HEADING_GAIN, DEFAULT_LOOKAHEAD, DEFAULT_MAX_STEER
 from driver_fmu.steering import TORQUE_STEERED, torque_sides, wheel_angles, yaw_moment_arms
+from driver_fmu.traction import TractionControl
 from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
 from suspension_fmu.laws import DampingLaw
@@ -110,7 +111,7 @@ class Scenario:
     terrain: Terrain | None = None
     terrain_summary: dict[str, Any] = field(default_factory=dict)
     speed: Schedule | None = None  # speed-hold target [m/s]
-    driver: dict[str, float] = field(default_factory=dict)  # the holds' and the path follower's settings of [driver]
+    driver: dict[str, float] = field(default_factory=dict)  # [driver]: the holds', the path follower's and the traction control's settings
     yaw_rate: Schedule | None = None  # yaw-rate hold target [rad/s]
     path: DriverPath | None = None
     lookahead: float = DEFAULT_LOOKAHEAD  # [m]
@@ -232,8 +233,10 @@ class Scenario:
             # each breakpoint's command through the geometry (between the points of a linear schedule the angles are interpolated)
             angles = [wheel_angles(self.steering, v, rover.positions()) for v in self.steer.values]
             steers = [Schedule(self.steer.times, tuple(a[i] for a in angles), self.steer.interpolation) for i in range(n)]
+        traction = (TractionControl(*(self.driver[k] for k in ("slip_target", "traction_control_rate", "traction_control_gain")))
+                    if self.driver.get("traction_control") else None)
         return DriveInputs(tuple(torques), tuple(steers), speed_hold=self._speed_hold(rover, tuple(shares)),
-                           yaw_hold=self._yaw_hold(rover, tuple(sides)), path=self._path_following())
+                           yaw_hold=self._yaw_hold(rover, tuple(sides)), path=self._path_following(), traction=traction)
 
     def _yaw_hold(self, rover: Rover, sides: tuple[Schedule, ...]) -> YawRateHold | None:
         """The yaw-rate hold of ``[inputs.yaw_rate]`` or of a skid-steered path."""

@@ -13,8 +13,9 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
 - the driver unit's ``wheel<i>.torque`` and ``wheel<i>.steer`` feed wheel
   i's ``torque`` and ``steer`` (its schedules are its ``schedule`` parameter);
   with a speed or yaw-rate hold, its ``wheel<i>.drive_torque`` feeds
-  ``torque`` instead, and with a path its ``wheel<i>.drive_steer`` feeds
-  ``steer``; the chassis outputs its closed loops read (``vx``,
+  ``torque`` instead (also with traction control, which reads wheel i's
+  ``slip`` and ``omega`` at its ``wheel<i>.slip``, ``wheel<i>.omega``), and with a path its
+  ``wheel<i>.drive_steer`` feeds ``steer``; the chassis outputs its closed loops read (``vx``,
   ``yaw_rate``, ``X``, ``Y``, ``yaw``) feed its inputs of those names;
 - on a terrain, the chassis' ``X``, ``Y``, ``yaw`` feed the terrain unit,
   whose ``wheel<i>.terrain_z`` and ``wheel<i>.ground_gravity`` (and with a
@@ -47,7 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from chassis_fmu.ports import GRADE_INPUTS, HUB_OUTPUTS, LAW_INPUTS, MAX_SEATS
-from driver_fmu.ports import NEXT_EVENT, PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, YAW_HOLD_PARAMETERS
+from driver_fmu.ports import NEXT_EVENT, PATH_OUTPUTS, PATH_PARAMETERS, SPEED_HOLD_PARAMETERS, TRACTION_PARAMETERS, YAW_HOLD_PARAMETERS
 from driver_fmu.schedule import PathProgram, decode_schedules, encode_schedules, tabulate
 from drivetrain_fmu.ports import DEMANDS
 from fmu_common.soil_ports import SOIL_FIELDS
@@ -80,6 +81,7 @@ LAW_COUPLING = "law_coupling"  # the wheel parameter: 1 coupled through its law 
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
+TRACTION_SIGNALS = ("slip", "omega")  # what the driver's traction control reads of each wheel
 MOTOR_TO_BATTERY = ("power", *(f"demand.{d}" for d in DEMANDS))  # what the battery reads of each motor
 
 # Limits no rover state reaches; past them the run has diverged.
@@ -191,63 +193,90 @@ def _open(spec: SystemSpec, problems: list[str]) -> dict[str, FmuFile]:
     return fmus
 
 
-def contract_port_list(name: str, n: int, *, diagnostics: bool = True, terrain: bool = False, soil_map: bool = False,
-                       closed_loop: Sequence[str] = (), holds: bool = False, path: bool = False, suspension: bool = False,
-                       seats: int = MAX_SEATS, motored: Sequence[int] = ()) -> list[tuple[str, str, bool]]:
-    """(contract port, causality, required) of unit ``name`` in an ``n``-wheel rover; ``diagnostics``: the
-    optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``: with its soil map;
-    ``closed_loop``: the chassis signals the driver's holds and path follower read, ``holds``: it holds a speed
-    or a yaw rate, ``path``: it follows a path;
-    ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations are recorded;
-    ``motored``: the wheels a motor drives."""
-    contract = contract_ports(name)
-    if name == CHASSIS:
-        wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
-        wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
-        wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
-        wanted += [(f"wheel{i}.{f}", "input", False) for i in range(1, n + 1) for f in LAW_INPUTS]
-        others = [p.name for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
-        return wanted + [(p, "output", False) for p in others if not p.startswith("seat") or int(p[4:].split(".")[0]) <= seats]
-    if name == SUSPENSION:
-        wanted = [(f"wheel{i}.{s}", "input", True) for i in range(1, n + 1) for s in SUSPENSION_INPUTS]
-        return wanted + [(f"wheel{i}.damping", "output", True) for i in range(1, n + 1)]
-    if name == DRIVER:
-        wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
-        if holds:
-            wanted += [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)]
-        if path:
-            wanted += [(f"wheel{i}.drive_steer", "output", True) for i in range(1, n + 1)]
-        diagnostics_wanted = [*(["cross_track_error", "heading_error", "path_progress"] if path else []),
-                              *(["yaw_rate_target"] if "yaw_rate" in closed_loop else [])]
-        wanted += [(p, "output", False) for p in diagnostics_wanted]
-        return wanted + [(c, "input", True) for c in closed_loop]
-    if name == BATTERY:
-        wanted = [(f"{MOTOR}{i}.{p}", "input", True) for i in motored for p in MOTOR_TO_BATTERY]
-        return wanted + [("torque_scale", "output", True), ("soc", "output", True)] + [
-            (p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in ("torque_scale", "soc")]
-    if name.startswith(MOTOR):
-        wanted = [(p, "input", True) for p in ("torque_command", "omega", "torque_scale")]
-        required = ("torque", *MOTOR_TO_BATTERY)
-        wanted += [(p, "output", True) for p in required]
-        return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in required]
-    if name == TERRAIN:
-        wanted = [(p, "input", True) for p in POSE]
-        wanted += [(f"wheel{i}.{p}", "output", True) for i in range(1, n + 1) for p in GROUND_INPUTS]
-        wanted += [(g, "output", True) for g in GRADE_INPUTS]
-        wanted += [(f"wheel{i}.rim_height", "output", False) for i in range(1, n + 1)]
-        wanted += [(f"wheel{i}.ground.{f}", "output", True) for i in range(1, n + 1) for f in SOIL_FIELDS] if soil_map else []
-        return wanted + [("ground_z", "output", False)]
-    wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS]
-    wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
-    wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
-    wanted += [("damping", "input", True), ("vz_unsprung", "output", True)] if suspension else []
-    wanted += [("omega", "output", True)] if int(name[5:]) in motored else []
-    wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
-    wanted += [(p, "output", False) for p in LAW_INPUTS]
-    if diagnostics:
-        wanted += [(p.name, "output", False) for p in contract.values()
-                   if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS and p.name not in LAW_INPUTS]
-    return wanted
+@dataclass(frozen=True)
+class PortNeeds:
+    """Which contract ports an ``n_wheels`` rover asks of its units.
+
+    ``diagnostics``: the optional outputs too; ``terrain``: on a terrain unit's ground, ``soil_map``:
+    with its soil map; ``closed_loop``: the chassis signals the driver's holds and path follower read;
+    ``holds``: it closes a loop on the torque (a speed or yaw-rate hold, the traction control);
+    ``traction``: its traction control reads the wheels' slip; ``path``: it follows a path;
+    ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations
+    are recorded; ``motored``: the wheels a motor drives."""
+
+    n_wheels: int
+    diagnostics: bool = True
+    terrain: bool = False
+    soil_map: bool = False
+    closed_loop: tuple[str, ...] = ()
+    holds: bool = False
+    traction: bool = False
+    path: bool = False
+    suspension: bool = False
+    seats: int = MAX_SEATS
+    motored: tuple[int, ...] = ()
+
+    @classmethod
+    def of(cls, spec: SystemSpec, inputs: DriveInputs, *, diagnostics: bool) -> PortNeeds:
+        return cls(spec.n_wheels, diagnostics, spec.terrain is not None, spec.soil_map, inputs.closed_loop,
+                   inputs.closes_torque, inputs.traction is not None, inputs.path is not None, spec.suspension is not None, len(spec.seats),
+                   tuple(spec.motored()))
+
+    def wanted(self, name: str) -> list[tuple[str, str, bool]]:
+        """(contract port, causality, required) of unit ``name``."""
+        n, diagnostics, terrain, soil_map = self.n_wheels, self.diagnostics, self.terrain, self.soil_map
+        closed_loop, holds, path, suspension = self.closed_loop, self.holds, self.path, self.suspension
+        seats, motored = self.seats, self.motored
+        contract = contract_ports(name)
+        if name == CHASSIS:
+            wanted = [(f"wheel{i}.{f}", "input", True) for i in range(1, n + 1) for f in FORCES]
+            wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
+            wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
+            wanted += [(f"wheel{i}.{f}", "input", False) for i in range(1, n + 1) for f in LAW_INPUTS]
+            others = [p.name for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
+            return wanted + [(p, "output", False) for p in others if not p.startswith("seat") or int(p[4:].split(".")[0]) <= seats]
+        if name == SUSPENSION:
+            wanted = [(f"wheel{i}.{s}", "input", True) for i in range(1, n + 1) for s in SUSPENSION_INPUTS]
+            return wanted + [(f"wheel{i}.damping", "output", True) for i in range(1, n + 1)]
+        if name == DRIVER:
+            wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
+            if holds:
+                wanted += [(f"wheel{i}.drive_torque", "output", True) for i in range(1, n + 1)]
+            if path:
+                wanted += [(f"wheel{i}.drive_steer", "output", True) for i in range(1, n + 1)]
+            diagnostics_wanted = [*(["cross_track_error", "heading_error", "path_progress"] if path else []),
+                                  *(["yaw_rate_target"] if "yaw_rate" in closed_loop else [])]
+            wanted += [(p, "output", False) for p in diagnostics_wanted]
+            wanted += [(f"wheel{i}.{p}", "input", True) for i in range(1, n + 1) for p in TRACTION_SIGNALS] if self.traction else []
+            return wanted + [(c, "input", True) for c in closed_loop]
+        if name == BATTERY:
+            wanted = [(f"{MOTOR}{i}.{p}", "input", True) for i in motored for p in MOTOR_TO_BATTERY]
+            return wanted + [("torque_scale", "output", True), ("soc", "output", True)] + [
+                (p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in ("torque_scale", "soc")]
+        if name.startswith(MOTOR):
+            wanted = [(p, "input", True) for p in ("torque_command", "omega", "torque_scale")]
+            required = ("torque", *MOTOR_TO_BATTERY)
+            wanted += [(p, "output", True) for p in required]
+            return wanted + [(p.name, "output", False) for p in contract.values() if p.causality == "output" and p.name not in required]
+        if name == TERRAIN:
+            wanted = [(p, "input", True) for p in POSE]
+            wanted += [(f"wheel{i}.{p}", "output", True) for i in range(1, n + 1) for p in GROUND_INPUTS]
+            wanted += [(g, "output", True) for g in GRADE_INPUTS]
+            wanted += [(f"wheel{i}.rim_height", "output", False) for i in range(1, n + 1)]
+            wanted += [(f"wheel{i}.ground.{f}", "output", True) for i in range(1, n + 1) for f in SOIL_FIELDS] if soil_map else []
+            return wanted + [("ground_z", "output", False)]
+        wanted = [(p, "input", True) for p in REQUIRED_WHEEL_INPUTS]
+        wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
+        wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
+        wanted += [("damping", "input", True), ("vz_unsprung", "output", True)] if suspension else []
+        spin = ("omega",) if int(name[5:]) in motored else ()
+        wanted += [(p, "output", True) for p in dict.fromkeys((*spin, *(TRACTION_SIGNALS if self.traction else ())))]
+        wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
+        wanted += [(p, "output", False) for p in LAW_INPUTS]
+        if diagnostics:
+            wanted += [(p.name, "output", False) for p in contract.values()
+                       if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS and p.name not in LAW_INPUTS]
+        return wanted
 
 
 def wheel_capacity(name: str, unit_spec, fmu: FmuFile) -> int:
@@ -279,6 +308,9 @@ def _driver_parameters(spec: SystemSpec, unit_spec, fmu: FmuFile, inputs: DriveI
         values.setdefault("torque_limit", yaw.gains.torque_limit)
     if follow is not None:
         values.update(zip(PATH_PARAMETERS, (follow.lookahead, follow.max_steer)))
+    if inputs.traction is not None:
+        traction = inputs.traction
+        values.update(zip(TRACTION_PARAMETERS, (1.0, traction.slip_target, traction.rate, traction.gain)))
     out: dict[str, object] = {}
     for name, value in values.items():
         variable = unit_spec.mapping(name).variable
@@ -357,10 +389,7 @@ def _unit(name: str, spec: SystemSpec, inputs: DriveInputs, fmus: dict[str, FmuF
             problems.append(f"{name} ({fmu.path.name}): has ports for {capacity} wheels, the rover has {spec.n_wheels}")
             return None
     found: dict[str, Port] = {}
-    ports_wanted = contract_port_list(name, spec.n_wheels, diagnostics=record_diagnostics, terrain=spec.terrain is not None,
-                                      soil_map=spec.soil_map, closed_loop=inputs.closed_loop, holds=inputs.holds, path=inputs.path is not None,
-                                      suspension=spec.suspension is not None, seats=len(spec.seats), motored=spec.motored())
-    for port_name, causality, required in ports_wanted:
+    for port_name, causality, required in PortNeeds.of(spec, inputs, diagnostics=record_diagnostics).wanted(name):
         mapping = unit_spec.mapping(port_name)
         if not required and mapping.variable not in fmu.variables:
             continue  # optional ports the unit lacks are skipped
@@ -459,7 +488,7 @@ def _wire_wheel(name: str, spec: SystemSpec, inputs: DriveInputs, ports: dict[st
         bounds.append(Bound(name, wheel[force].variable.name, FORCE_BOUND))
     if law:
         connections += [_connect(name, wheel[p], CHASSIS, chassis[f"{name}.{p}"]) for p in LAW_INPUTS]
-    driver_sources = ("drive_torque" if inputs.holds else "torque", "drive_steer" if inputs.path is not None else "steer")
+    driver_sources = ("drive_torque" if inputs.closes_torque else "torque", "drive_steer" if inputs.path is not None else "steer")
     motor = f"{MOTOR}{name[5:]}"
     for s, source in zip(DRIVER_SIGNALS, driver_sources):
         if s == "torque" and motor in ports:
@@ -468,6 +497,8 @@ def _wire_wheel(name: str, spec: SystemSpec, inputs: DriveInputs, ports: dict[st
             connections.append(_connect(name, wheel["omega"], motor, ports[motor]["omega"], predictor="hold"))
         else:
             connections.append(_connect(DRIVER, ports[DRIVER][f"{name}.{source}"], name, wheel[s]))
+    if inputs.traction is not None:  # the cut integrates the slip of the communication point
+        connections += [_connect(name, wheel[p], DRIVER, ports[DRIVER][f"{name}.{p}"], predictor="hold") for p in TRACTION_SIGNALS]
     if spec.terrain is not None:
         terrain = ports[TERRAIN]
         for g in GROUND_INPUTS + (tuple(f"ground.{f}" for f in SOIL_FIELDS) if spec.soil_map else ()):

@@ -54,7 +54,7 @@ def unit_kind(fmu: FmuFile) -> str | None:
 
 def contract_checks(fmu: FmuFile) -> Check:
     from ..rover.spec import PortMapping, contract_ports
-    from ..rover.topology import contract_port_list, resolve_port
+    from ..rover.topology import PortNeeds, resolve_port
 
     kind = unit_kind(fmu)
     if kind is None:
@@ -68,7 +68,7 @@ def contract_checks(fmu: FmuFile) -> Check:
     per_wheel = {"chassis": "hub_z", "terrain": "terrain_z", "suspension": "damping"}.get(kind)
     while per_wheel and f"wheel{n + 2}.{per_wheel}" in fmu.variables:
         n += 2
-    wanted = [(port, causality) for port, causality, _ in contract_port_list(name, n)]
+    wanted = [(port, causality) for port, causality, _ in PortNeeds(n).wanted(name)]
     for port, causality in wanted:
         resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
