@@ -46,9 +46,9 @@ def test_model_description_quality(fmu_dir, name):
         else:
             assert "start" in typed.attrib
     dimensionless = {"slip", "spin_tolerance", "shear_damping_ratio", "n_wheels", "schedule", "wong_reece.c1", "wong_reece.c2",
-                     "wong_reece.rebound"}
-    # soil.n, soil.n1, ground.K_c, wheel3.ground.K_gamma, ..., and the driver table's shares, counts and codes
-    ratios = (".n", ".n1", ".K_c", ".K_gamma", ".hold_share", "_interpolation", "table.points", "table.speed_hold", "table.speed_along_wheels")
+                     "wong_reece.rebound", "traction_control", "slip_target", "traction_control_gain"}
+    # soil.n, soil.n1, ground.K_c, wheel3.ground.K_gamma, ..., the driver's wheel<i>.slip and its table's shares, counts and codes
+    ratios = (".n", ".n1", ".K_c", ".K_gamma", ".slip", ".hold_share", "_interpolation", "table.points", "table.speed_hold", "table.speed_along_wheels")
     assert all(sv[0].get("unit") for sv in variables
                if sv[0].tag == "Real" and sv.get("name") not in dimensionless and not sv.get("name").endswith(ratios))
     assert root.find("DefaultExperiment") is not None

@@ -1,6 +1,6 @@
 """Traction control in the driver unit: the law of driver_fmu.traction, the driver FMU alone, and real
 runs of the rover: on the crater field every wheel on the ground stays below the target + 0.05 while
-the rover keeps moving (without it the same wheels spin past 0.9), on a hill start the target is the
+the rover keeps moving (without it the same wheels spin to 0.78), on a hill start the target is the
 user's trade, and bad settings get one line naming the key."""
 
 from __future__ import annotations
@@ -118,12 +118,13 @@ def _wheel_arrays(out: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def crater_runs(tmp_path_factory, fmu_dir) -> dict[str, Path]:
-    """16 s of the crater field at 8 km/h with and without traction control."""
+    """16 s of the crater field at 8 km/h with the default drivetrain, with and without traction control."""
     tmp = tmp_path_factory.mktemp("traction")
     outs = {}
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
-        for name, extra in (("off", ""), ("on", "\n[driver]\ntraction_control = true\n")):
+        drivetrain = "\n[drivetrain.battery]\ninitial_soc = 0.8\n"
+        for name, extra in (("off", drivetrain), ("on", drivetrain + "\n[driver]\ntraction_control = true\n")):
             outs[name] = tmp / name
             assert main(["run", str(_crater_field(tmp, name, extra)), "--out", str(outs[name]), "--no-report"]) == 0
     return outs
@@ -140,7 +141,13 @@ def test_on_the_crater_field_every_wheel_on_the_ground_stays_below_the_target(cr
 
 def test_without_traction_control_the_same_wheels_spin_far_past_it(crater_runs):
     slip, load, _ = _wheel_arrays(crater_runs["off"])
-    assert np.max(slip[load > 0.0]) > 0.8
+    assert np.max(slip[load > 0.0]) > 0.6  # 0.78
+
+
+def test_a_drivetrain_run_draws_the_battery_the_motors_and_the_power_on_the_map(crater_runs):
+    figures = crater_runs["on"] / "figures"
+    for name in ("battery.png", "motor_power.png", "power_map.png"):
+        assert (figures / name).stat().st_size > 10_000, name
 
 
 def _hill_start(tmp: Path, name: str, duration: float, driver: str) -> Path:

@@ -16,6 +16,7 @@ from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResu
 from ..cosim.checkpoints import CheckpointError, read_checkpoint
 from ..cosim.run import MAX_STEPS
 from ..fmi import FmuCallError, FmuError
+from ..rover.drivetrain_figures import plot_drivetrain_run
 from ..rover.figures import FIGURE_POINTS, plot_ride, plot_run, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
@@ -198,9 +199,9 @@ def _cosimulate(scenario: Scenario, system: SystemSpec, inputs, settings: RunSet
 
 def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult | None, outcome: RunOutcome, out: Path,
                       figures: bool, animate: bool, log) -> None:
-    """The figures of a terrain, a steered or a suspension run beside the common ones, and the animation."""
+    """The figures of a terrain, a steered, a suspension or a drivetrain run beside the common ones, and the animation."""
     steered = scenario.path is not None or scenario.yaw_rate is not None or scenario.steering not in ("front", "double", "none")
-    extra = scenario.terrain is not None or steered or scenario.suspension is not None
+    extra = scenario.terrain is not None or steered or scenario.suspension is not None or system.drivetrain is not None
     if result is None or len(result.time) <= 1 or not (figures and extra or animate):
         return
     positions = system.rover.positions()
@@ -211,6 +212,8 @@ def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult 
         plot_steering_run(result, positions, out / "figures", title, path=None if scenario.path is None else scenario.path.points)
     if figures and scenario.suspension is not None:
         plot_ride(result, scenario.n_wheels, out / "figures", title, outcome.summary.get("key_figures"))
+    if figures and system.drivetrain is not None:
+        plot_drivetrain_run(result, system.motored(), scenario.terrain, positions, out / "figures", title)
     if animate:
         log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
 
