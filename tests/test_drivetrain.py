@@ -229,3 +229,12 @@ def test_without_a_drivetrain_there_are_no_motor_units():
     spec = load_scenario(SCENARIOS / "grade_climb.toml").system()
     assert spec.drivetrain is None
     assert not any(n.startswith(("motor", "battery")) for n in spec.unit_names())
+
+
+def test_check_knows_the_motor_and_battery_contracts(fmu_dir, capsys):
+    assert main(["check", str(fmu_dir / "Motor.fmu"), str(fmu_dir / "Battery.fmu"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for name, kind in (("Motor", "motor"), ("Battery", "battery")):
+        checks = {c["name"]: c for c in report[str(fmu_dir / f"{name}.fmu")]}
+        assert checks["port contract"]["status"] == "pass", checks["port contract"]
+        assert f"every {kind} port of model §13" in checks["port contract"]["reason"]

@@ -9,6 +9,9 @@ name = "thesis_comparison"
 base = "../front_steer.toml"           # relative to this file
 keep_runs = false                      # per-case run folders (results.csv, figures)
 
+[set]                                  # keys set in every case
+"run.duration" = 20.0
+
 [grid]                                 # every combination of the listed values
 "vehicle.wheels" = [4, 6, 8]
 "vehicle.steering" = ["front", "double"]
@@ -51,7 +54,7 @@ from .scenario import ScenarioError, read_toml, scenario_from_data
 
 KEY_FIGURES = ("distance_travelled", "final_heading_deg", "peak_yaw_rate_deg_s", "min_wheel_load", "max_wheel_load", "peak_sinkage",
                "peak_slip", "motor_energy", "energy_per_metre", "final_vx", "final_drive_torque", "turning_radius")
-_TOP_KEYS = {"name", "description", "base", "keep_runs", "grid", "monte_carlo", "figures"}
+_TOP_KEYS = {"name", "description", "base", "keep_runs", "set", "grid", "monte_carlo", "figures"}
 
 
 @dataclass
@@ -128,6 +131,14 @@ def load_study(path: str | Path) -> Study:
     if not base_file.is_file():
         raise ScenarioError(file, "base", f"no such scenario file {base_file}")
     base = read_toml(base_file)
+    settings = data.get("set", {})
+    if not isinstance(settings, dict):
+        raise ScenarioError(file, "set", "expected a table of key = value, set in every case")
+    for key, value in settings.items():
+        try:
+            _set(base, key, value)
+        except KeyError:
+            raise ScenarioError(file, f"set.{key}", "passes through a value of the base scenario that is not a table") from None
     keep_runs = data.get("keep_runs", False)
     if not isinstance(keep_runs, bool):
         raise ScenarioError(file, "keep_runs", f"expected true or false, got {keep_runs!r}")

@@ -37,8 +37,13 @@ class Check:
 
 
 def unit_kind(fmu: FmuFile) -> str | None:
-    """'chassis', 'wheel', 'driver', 'terrain' or 'suspension' for an FMU that offers that unit's contract ports."""
+    """'chassis', 'wheel', 'driver', 'terrain', 'suspension', 'motor' or 'battery' for an FMU that offers that
+    unit's contract ports."""
     names = fmu.variables
+    if "torque_command" in names and "torque_scale" in names:
+        return "motor"
+    if "motor1.power" in names and "torque_scale" in names:
+        return "battery"
     if "wheel1.damping" in names and "wheel1.vz_unsprung" in names:
         return "suspension"
     if "wheel1.hub_z" in names or "wheel1.Fx" in names:
@@ -62,18 +67,21 @@ def contract_checks(fmu: FmuFile) -> Check:
     if kind == "driver":
         return Check("port contract", SKIP, "driver schedule: no contract of its own")
     problems: list[str] = []
-    name = kind if kind in ("chassis", "terrain", "suspension") else "wheel1"
+    name = {"chassis": "chassis", "terrain": "terrain", "suspension": "suspension", "motor": "motor1", "battery": "battery"}.get(kind, "wheel1")
     contract = contract_ports(name)
     n = 4
     per_wheel = {"chassis": "hub_z", "terrain": "terrain_z", "suspension": "damping"}.get(kind)
     while per_wheel and f"wheel{n + 2}.{per_wheel}" in fmu.variables:
         n += 2
-    wanted = [(port, causality) for port, causality, _ in PortNeeds(n).wanted(name)]
+    while kind == "battery" and f"motor{n + 1}.power" in fmu.variables:
+        n += 1
+    motored = tuple(range(1, n + 1)) if kind == "battery" else ()
+    wanted = [(port, causality) for port, causality, _ in PortNeeds(n, motored=motored).wanted(name)]
     for port, causality in wanted:
         resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
         return Check("port contract", FAIL, f"{len(problems)} problem(s): " + "; ".join(p.split(": ", 1)[-1] for p in problems[:5]))
-    section = {"terrain": "§7", "suspension": "§9"}.get(kind, "§5")
+    section = {"terrain": "§7", "suspension": "§9", "motor": "§13", "battery": "§13"}.get(kind, "§5")
     return Check("port contract", PASS, f"every {kind} port of model {section} (docs/model.md), with causality and unit")
 
 
