@@ -21,8 +21,10 @@ which grows without bound as the wheel slows: at full gain a slow wheel's loop t
 master's exchange of torque and slip would be unstable (the integral's loop gain, the command
 over the soil's r dH/ds, stays bounded). The integral's cutting fades below FULL_RATE_SPIN
 because near rest the slip ratio is the quotient of two small speeds (regularised by v_eps),
-which says nothing of a wheel digging in: a rover held or starting on a grade is not let go. At the defaults a slip 0.05
-past the target cuts half the command at once and the rest within a tenth of a second.
+which says nothing of a wheel digging in: a rover held or starting on a grade is not let go.
+At the defaults a slip 0.025 past the target cuts half the command at once, 0.05 past it the
+whole command; with the wheel's J = 9.5 kg m2 and a 5 ms exchange step the proportional loop's
+gain stays below 1.3 at full command, and a 5 ms record shows no chatter on the crater field.
 
 The target is the user's trade: in the thesis' soil a wheel needs s = 0.18 to roll steadily on
 level ground and more on a grade (``rover-cosim static --grade``), so a target near that caps
@@ -35,7 +37,7 @@ from dataclasses import dataclass
 
 DEFAULT_SLIP_TARGET = 0.2
 DEFAULT_RATE = 200.0  # [1/s per unit slip]
-DEFAULT_GAIN = 10.0  # [per unit slip]
+DEFAULT_GAIN = 20.0  # [per unit slip]
 FULL_GAIN_SPIN = 4.0  # [rad/s]
 FULL_RATE_SPIN = 0.5  # [rad/s]
 MAX_CUT = 2.0  # the torque turned against the command up to the command's size
@@ -62,11 +64,15 @@ class TractionControl:
         along = slip if command > 0.0 else (-slip if command < 0.0 else 0.0)
         return along - self.slip_target
 
+    def integral_rate(self, command: float, slip: float, omega: float) -> float:
+        """df_I/dt [1/s] at the torque ``command`` [N m], the ``slip`` and the spin ``omega`` [rad/s], inside the bounds."""
+        excess = self.excess(command, slip)
+        return self.rate * (excess * _fade(omega, FULL_RATE_SPIN) if excess > 0.0 else excess)
+
     def advance(self, integral: float, command: float, slip: float, omega: float, step: float) -> float:
         """The cut's integral f_I after ``step`` [s] with the torque ``command`` [N m], the ``slip`` and the spin
         ``omega`` [rad/s] held over it."""
-        excess = self.excess(command, slip)
-        integral += step * self.rate * (excess * _fade(omega, FULL_RATE_SPIN) if excess > 0.0 else excess)
+        integral += step * self.integral_rate(command, slip, omega)
         return 0.0 if integral < 0.0 else (MAX_CUT if integral > MAX_CUT else integral)
 
     def torque(self, command: float, integral: float, slip: float, omega: float) -> float:

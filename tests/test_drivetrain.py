@@ -238,3 +238,36 @@ def test_check_knows_the_motor_and_battery_contracts(fmu_dir, capsys):
         checks = {c["name"]: c for c in report[str(fmu_dir / f"{name}.fmu")]}
         assert checks["port contract"]["status"] == "pass", checks["port contract"]
         assert f"every {kind} port of model §13" in checks["port contract"]["reason"]
+
+
+def test_the_cosimulation_equals_the_monolithic_reference_with_motors_battery_and_traction_control(tmp_path, fmu_dir, monkeypatch):
+    """6 s of the 8 deg climb at 5 km/h with the default drivetrain, traction control at a slip target of 0.3
+    (below the 0.48 the front wheels need: the control holds them there) and the rear-left motor failing at
+    3 s: the co-simulated FMUs against the same equations as one ODE (--reference)."""
+    monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
+    extra = ("[drivetrain]\nhotel_load = 1500.0\n[drivetrain.battery]\ninitial_soc = 0.8\n"
+             "[driver]\ntraction_control = true\nslip_target = 0.3\n"
+             '[[events]]\ntime = 3.0\nmotor_failure = "rear-left"\n')
+    scenario = _climb(tmp_path, "both", 6.0, extra)
+    runs = {}
+    for name, more in (("cosim", ()), ("reference", ("--reference",))):
+        code, summary, rows = _run(scenario, tmp_path / name, *more)
+        assert code == 0 and summary["status"] == "ok", summary.get("reason")
+        runs[name] = (summary["key_figures"], {k: np.array([float(r[k]) for r in rows]) for k in rows[0]})
+    (kc, c), (kr, r) = runs["cosim"], runs["reference"]
+    assert np.max(np.abs(c["chassis.X"] - r["chassis.X"])) < 1e-3 * r["chassis.X"][-1]  # 3.8 mm of 6.4 m
+    assert np.max(np.abs(c["chassis.yaw"] - r["chassis.yaw"])) < 1e-3  # [rad]: the failure yaws it
+    assert abs(r["chassis.yaw"][-1]) > 0.01
+    settled = r["time"] > 1.0  # the cut's first bite (0.2-0.4 s): the sampled law and the continuous one differ by up to 8 N m
+    for i in range(1, 7):
+        torque, slip = np.abs(c[f"wheel{i}.torque"] - r[f"wheel{i}.torque"]), np.abs(c[f"wheel{i}.slip"] - r[f"wheel{i}.slip"])
+        assert torque.max() < 10.0 and torque[settled].max() < 0.5, i  # [N m] of 330
+        assert slip.max() < 0.015 and slip[settled].max() < 5e-3, i  # the failed wheel freed at 3 s: 0.004
+    assert np.max(r["wheel1.slip"]) < 0.3 + 0.05 and r["wheel1.slip"][-1] == pytest.approx(0.3, abs=1e-3)
+    assert np.all(r["motor5.power"][r["time"] >= 3.0] == 0.0)
+    assert kc["final_soc"] == pytest.approx(kr["final_soc"], abs=1e-7)
+    for name in ("battery_energy", "drive_energy", "loss_energy", "hotel_energy"):
+        assert kc[name] == pytest.approx(kr[name], rel=1e-3), name
+    assert kc["battery_loss_energy"] == pytest.approx(kr["battery_loss_energy"], rel=3e-3)  # R I^2: the bite counts twice
+    assert kr["battery_energy"] == pytest.approx(kr["drive_energy"] + kr["loss_energy"] + kr["hotel_energy"] - kr["regen_energy"]
+                                                 + kr["battery_loss_energy"], rel=1e-9)

@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from driver_fmu.schedule import Schedule, encode_schedules
-from driver_fmu.traction import FULL_GAIN_SPIN, FULL_RATE_SPIN, MAX_CUT, TractionControl
+from driver_fmu.traction import DEFAULT_GAIN, FULL_GAIN_SPIN, FULL_RATE_SPIN, MAX_CUT, TractionControl
 from orchestrator.apps.cli import main
-from orchestrator.apps.scenario import load_scenario
 
 from .fmu_driver import Driven
 
@@ -42,7 +41,7 @@ def test_past_the_target_the_cut_is_proportional_and_integral():
 
 
 def test_the_slip_counts_in_the_torques_direction():
-    tc = TractionControl()
+    tc = TractionControl(gain=10.0)
     assert tc.torque(-300.0, 0.0, -0.25, 5.0) == pytest.approx(-150.0)  # a skid under braking is cut too
     assert tc.torque(-300.0, 0.0, 0.5, 5.0) == -300.0  # a spin the torque does not drive is not
     assert tc.advance(0.3, 0.0, 0.9, 5.0, 0.01) < 0.3  # nothing commanded: the cut recovers
@@ -52,8 +51,8 @@ def test_the_cutting_fades_near_rest_and_the_cut_may_reverse_the_torque():
     tc = TractionControl()
     assert tc.torque(300.0, 0.0, 0.9, 0.0) == 300.0  # a held rover's slip ratio of two small speeds lets nothing go
     assert tc.advance(0.0, 300.0, 0.9, 0.0, 0.01) == 0.0
-    half = tc.torque(300.0, 0.0, 0.25, 0.5 * FULL_GAIN_SPIN)
-    assert half == pytest.approx(300.0 * (1.0 - 0.5 * 10.0 * 0.05))
+    half = tc.torque(300.0, 0.0, 0.22, 0.5 * FULL_GAIN_SPIN)
+    assert half == pytest.approx(300.0 * (1.0 - 0.5 * DEFAULT_GAIN * 0.02))
     assert tc.advance(0.0, 300.0, 0.25, 0.5 * FULL_RATE_SPIN, 0.01) == pytest.approx(0.5 * 200.0 * 0.05 * 0.01)
     assert tc.advance(1.9, 300.0, 0.9, 10.0, 1.0) == MAX_CUT
     assert tc.torque(300.0, MAX_CUT, 0.9, 10.0) == pytest.approx(-300.0)  # at most the command, turned against it
@@ -73,15 +72,17 @@ def test_the_driver_unit_cuts_a_spinning_wheels_torque_and_gives_it_back(fmu_dir
     driver = Driven(fmu_dir / "DriverSchedule.fmu", parameters={"schedule": schedule, "traction_control": 1.0})
     driver.set(**{f"wheel{i}.omega": 5.0 for i in range(1, 5)})
     assert driver.get("wheel1.drive_torque", "wheel1.torque") == [200.0, 200.0]
-    driver.set(**{"wheel1.slip": 0.3, "wheel2.slip": 0.1})
+    driver.set(**{"wheel1.slip": 0.25, "wheel2.slip": 0.1})
     first = driver.get("wheel1.drive_torque", "wheel2.drive_torque", "wheel1.torque")
-    assert first == pytest.approx([0.0, 200.0, 200.0])  # 0.1 past: the whole command at once (gain 10); the schedule's torque stays
+    assert first == pytest.approx([0.0, 200.0, 200.0])  # 0.05 past: the whole command at once (gain 20); the schedule's torque stays
     for _ in range(10):
         driver.step(0.01)
-    driver.set(**{"wheel1.slip": 0.0})
-    # the integral reached its bound 2 (0.2 a step): the torque turned against the command spins the wheel down
+    # the integral grew by 200 * 0.05 * 0.01 a step to 1: with the proportional 1, the torque is turned against the command
     assert driver.get("wheel1.drive_torque") == pytest.approx([-200.0])
-    for _ in range(10):  # recovering at rate * target = 40 per s
+    driver.set(**{"wheel1.slip": 0.0})
+    assert driver.get("wheel1.drive_torque") == pytest.approx([0.0], abs=1e-9)
+    for _ in range(3):  # recovering at rate * target = 40 per s
+        driver.step(0.01)
         driver.step(0.01)
     assert driver.get("wheel1.drive_torque")[0] == pytest.approx(200.0)
     driver.fmu.terminate()
@@ -193,10 +194,3 @@ def test_bad_traction_settings_get_one_line_naming_the_key(tmp_path, capsys, ext
     assert main(["run", str(scenario), "--out", str(tmp_path / "out"), "--no-report"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0], err
-
-
-def test_the_reference_refuses_traction_control(tmp_path, capsys):
-    scenario = _crater_field(tmp_path, "ref", "\n[driver]\ntraction_control = true\n")
-    assert load_scenario(scenario).driver["traction_control"] == 1.0
-    assert main(["run", str(scenario), "--out", str(tmp_path / "out"), "--no-report", "--reference"]) == 2
-    assert "traction" in capsys.readouterr().err

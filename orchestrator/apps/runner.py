@@ -22,6 +22,7 @@ from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
 from ..rover.ride import RideMetrics, ride_figures
 from ..rover.run import STEP_CONTROL, run_cosimulation
+from ..rover.scenario import ParameterSetting
 from ..rover.spec import BATTERY, SystemSpec, default_fmu_dir
 from ..rover.static import format_static_table, static_table
 from ..rover.steering_figures import plot_steering_run
@@ -157,20 +158,15 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
 
 def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, summary: dict[str, Any]) -> RunResult:
     """The monolithic reference of ``scenario``, written to ``csv``; its key figures into ``summary``."""
-    if scenario.drivetrain is not None:
-        raise ScenarioError(scenario.file, "drivetrain", "the monolithic reference (--reference) does not solve the drivetrain yet;"
-                            " run without --reference, or drop [drivetrain]")
-    if scenario.driver.get("traction_control"):
-        raise ScenarioError(scenario.file, "driver.traction_control", "the monolithic reference (--reference) does not solve the traction"
-                            " control yet; run without --reference, or set traction_control = false")
-    if scenario.parameter_events():
+    if any(isinstance(e, ParameterSetting) for e in scenario.events):
         raise ScenarioError(scenario.file, "events", "parameter events are not supported by --reference (motor failures are)")
     if any(u.get("fmu") for u in scenario.units.values()):
         raise ScenarioError(scenario.file, "units", "--reference solves the project's own equations; it cannot stand in for third-party FMUs")
     result = simulate_reference(
         system.rover, inputs, initial_speed=scenario.initial_speed, stop_time=scenario.duration,
         output_interval=scenario.output_interval or scenario.step_size, terrain=scenario.terrain, suspension=system.suspension,
-        seats=scenario.seats,
+        seats=scenario.seats, drivetrain=system.drivetrain,
+        motor_failures={f.wheel_index: f.time for f in scenario.motor_failures()},
     )
     result.to_csv(csv)
     seat_figures, summary["ride_note"] = ride_figures(result, scenario.n_wheels, len(scenario.seats), scenario.ride_start)

@@ -4,13 +4,19 @@ The same physics modules the FMUs wrap, assembled into one state vector and
 solved by ``scipy.integrate.solve_ivp`` with tight tolerances, piecewise
 between the input switching instants. It is the yardstick of every
 co-simulation result.
+
+With traction control each wheel's cut integral is a state (the driver unit
+samples the same law); with a drivetrain the motors and the battery are the
+algebraic maps of model §13 (envelope, common torque scale) at each state, and
+the state of charge and every energy the units integrate are states too.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import asdict, replace
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -20,6 +26,10 @@ from chassis_fmu import dynamics as chassis
 from driver_fmu.holds import drive_torque, hold_torque, integral_rate, speed_along, yaw_rate_command
 from driver_fmu.path import Pursuit, pursue
 from driver_fmu.steering import wheel_angles
+from driver_fmu.traction import MAX_CUT
+from drivetrain_fmu.battery import torque_scale
+from drivetrain_fmu.motor import demand
+from drivetrain_fmu.ports import BATTERY_ENERGIES
 from suspension_fmu.laws import DampingLaw, damping_command
 from terrain_fmu.ground import Ground, GroundPlane, ground
 from terrain_fmu.surface import Terrain
@@ -28,6 +38,7 @@ from wheel_fmu.soil import Soil
 
 from ..cosim.results import RunResult
 from .inputs import DriveInputs
+from .spec import Drivetrain
 
 N_CHASSIS = len(chassis.ChassisState._fields)
 
@@ -36,13 +47,43 @@ TERRAIN_MAX_STEP = 0.01  # [s]
 _TIME_EPS = 1e-9  # [s] output instants this close to a switching instant are taken at it
 
 CHASSIS_OUTPUTS = (*chassis.ChassisState._fields, "ax", "ay", "sideslip", "az")
+MOTOR_ENERGIES = ("drive_energy", "generated_energy", "loss_energy")  # the motors' integrals the reference solves
+MOTOR_OUTPUTS = ("torque", "motor_speed", "power", "loss_power")
+BATTERY_OUTPUTS = ("bus_power", "brake_power", "current", "voltage", "energy_left")
+
+
+@dataclass(frozen=True)
+class _Motors:
+    """The motors and the battery at one state: each motored wheel's torque and the bus."""
+
+    torque: dict[int, float]  # wheel (1-based) -> wheel torque [N m]
+    power: dict[int, float]  # electrical power [W]
+    loss: dict[int, float]  # losses [W]
+    terminal: float  # [W]
+    brake: float  # [W]
+    current: float  # [A]
+
+
+class _Point(NamedTuple):
+    """The rover at one state: chassis state, ground, per-wheel (params, state, inputs, outputs), force
+    resultants, what the path follower asks for (None without a path), the driver's torque commands
+    before any cut, and the motors and the battery (None without a drivetrain)."""
+
+    cs: chassis.ChassisState
+    ground: Ground | None
+    units: list
+    loads: object
+    pursuit: Pursuit | None
+    commands: list[float]
+    motors: _Motors | None
 
 
 class _Model:
     """The rover's equations at one state: the same functions the FMUs call."""
 
     def __init__(self, rover, inputs: DriveInputs, terrain: Terrain | None, suspension: DampingLaw | None = None,
-                 seats: Sequence[tuple[float, float, float]] = ()) -> None:
+                 seats: Sequence[tuple[float, float, float]] = (), drivetrain: Drivetrain | None = None,
+                 motor_failures: Mapping[int, float] | None = None) -> None:
         self.rover = rover
         self.suspension = suspension
         self.seats = tuple(seats)
@@ -59,7 +100,16 @@ class _Model:
         # the holds' integrals follow the wheels' states
         self.speed_index = self.offsets[-1] if self.hold is not None else None
         self.yaw_index = self.offsets[-1] + (self.hold is not None) if self.yaw_hold is not None else None
-        self.n_states = self.offsets[-1] + (self.hold is not None) + (self.yaw_hold is not None)
+        end = self.offsets[-1] + (self.hold is not None) + (self.yaw_hold is not None)
+        self.traction = inputs.traction
+        self.cut_index = end if self.traction is not None else None  # one cut integral per wheel
+        end += rover.n_wheels if self.traction is not None else 0
+        self.drivetrain = drivetrain
+        self.failed_at = dict(motor_failures or {})
+        # the state of charge, then each motor's energies, then the battery's
+        self.soc_index = end if drivetrain is not None else None
+        end += 0 if drivetrain is None else 1 + len(MOTOR_ENERGIES) * len(drivetrain.motored) + len(BATTERY_ENERGIES)
+        self.n_states = end
         self.outside = asdict(rover.wheels[0].soil)  # the soil map's soil outside its regions
         self._soils: dict[tuple, wheel.WheelUnitParams] = {}
 
@@ -115,9 +165,8 @@ class _Model:
         """The schedules' steering angles, or the path follower's."""
         return steers if pursuit is None else wheel_angles(self.path.steering, pursuit.command, self.positions)
 
-    def evaluate(self, y: np.ndarray, t: float):
-        """Chassis state, ground, per-wheel (params, state, inputs, outputs), force resultants and
-        what the path follower asks for (None without a path)."""
+    def evaluate(self, y: np.ndarray, t: float) -> _Point:
+        """The rover at state ``y`` and time ``t``."""
         cs = chassis.ChassisState(*y[:N_CHASSIS].tolist())
         scheduled, steers, terrain_z = self.inputs.at(t)
         pursuit = self.pursuit(cs)
@@ -135,11 +184,44 @@ class _Model:
             damping = None if self.suspension is None else damping_command(self.suspension, params.suspension_damping, hub[1], ws.vz_unsprung)
             u = wheel.WheelInputs(*hub, steers[i], torques[i], tz, g_z, damping)
             units.append((params, ws, u, wheel.outputs(params, ws, u)))
+        motors = None
+        if self.traction is not None or self.drivetrain is not None:  # a wheel's outputs do not depend on its torque
+            cut = self.cut_commands(y, torques, units)
+            motors = None if self.drivetrain is None else self.motors(t, y, cut, units)
+            wheel_torques = cut if motors is None else [motors.torque.get(i, cut[i - 1]) for i in range(1, len(units) + 1)]
+            units = [(params, ws, u._replace(torque=wheel_torques[i]), out) for i, (params, ws, u, out) in enumerate(units)]
         loads = chassis.wheel_loads(self.positions, [o.Fx for *_, o in units], [o.Fy for *_, o in units], [o.Fz for *_, o in units])
-        return cs, g, units, loads, pursuit
+        return _Point(cs, g, units, loads, pursuit, torques, motors)
+
+    def cut_commands(self, y: np.ndarray, commands: Sequence[float], units) -> list[float]:
+        """The torque each wheel's motor is asked for: the driver's ``commands``, less the traction control's cut."""
+        tc = self.traction
+        if tc is None:
+            return list(commands)
+        return [tc.torque(c, float(y[self.cut_index + i]), out.slip, ws.omega) for i, (c, (_, ws, _u, out)) in enumerate(zip(commands, units))]
+
+    def motors(self, t: float, y: np.ndarray, commands: Sequence[float], units) -> _Motors:
+        """The motors' torques and powers and the bus at the wheels' ``commands`` (model §13)."""
+        dt = self.drivetrain
+        working = [i for i in dt.motored if t < self.failed_at.get(i, math.inf)]
+        omega = {i: units[i - 1][1].omega for i in dt.motored}
+        soc = float(y[self.soc_index])
+        needs = [demand(dt.motor, commands[i - 1], omega[i]) for i in working]
+        scale = torque_scale(needs, dt.battery.hotel_load, dt.battery.deliverable_power(soc))
+        m, torque, power, loss = dt.motor, {}, {}, {}
+        for i in dt.motored:
+            if i not in working:
+                torque[i] = power[i] = loss[i] = 0.0
+                continue
+            tau = scale * m.shaft_torque(commands[i - 1], omega[i])
+            shaft_speed = m.gear_ratio * omega[i]
+            loss[i] = m.copper_loss(tau) + m.idle_loss(shaft_speed)
+            torque[i], power[i] = m.gear_ratio * tau, tau * shaft_speed + loss[i]
+        terminal, brake = dt.battery.terminal_power(sum(power.values()))
+        return _Motors(torque, power, loss, terminal, brake, dt.battery.current(terminal, soc))
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        cs, g, units, loads, pursuit = self.evaluate(y, t)
+        cs, g, units, loads, pursuit, commands, motors = self.evaluate(y, t)
         grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
         dy = list(chassis.derivative(self.rover.chassis, cs, loads, *grades))
         for params, ws, u, out in units:
@@ -150,7 +232,25 @@ class _Model:
         if self.yaw_hold is not None:
             target = self.yaw_rate_target(t, cs, pursuit)
             dy.append(integral_rate(self.yaw_hold.gains, float(y[self.yaw_index]), target, cs.yaw_rate))
+        if self.traction is not None:
+            for i, (command, (_, ws, _u, out)) in enumerate(zip(commands, units)):
+                cut, rate = float(y[self.cut_index + i]), self.traction.integral_rate(command, out.slip, ws.omega)
+                dy.append(0.0 if (cut <= 0.0 and rate < 0.0) or (cut >= MAX_CUT and rate > 0.0) else rate)
+        if self.drivetrain is not None:
+            dy.extend(self._drivetrain_rates(motors, units))
         return np.array(dy)
+
+    def _drivetrain_rates(self, motors: _Motors, units) -> list[float]:
+        """dSoC/dt, then each motor's energies' rates, then the battery's."""
+        dt = self.drivetrain
+        rates = [-motors.current / dt.battery.capacity]
+        for i in dt.motored:
+            mechanical = motors.torque[i] * units[i - 1][1].omega
+            rates += [max(mechanical, 0.0), max(-mechanical, 0.0), motors.loss[i]]
+        resistive = dt.battery.internal_resistance * motors.current ** 2
+        energies = {"battery_energy": motors.terminal + resistive, "bus_energy": motors.terminal, "hotel_energy": dt.battery.hotel_load,
+                    "brake_energy": motors.brake, "resistive_loss_energy": resistive}
+        return rates + [energies[name] for name in BATTERY_ENERGIES]
 
 
 def _sparsity(model: _Model) -> lil_matrix:
@@ -166,6 +266,16 @@ def _sparsity(model: _Model) -> lil_matrix:
             pattern[rows, h] = 1
     for h in holds:
         pattern[h, :] = 1
+    coupled = []  # states every wheel's torque reads: its cut, the state of charge (the torque scale)
+    if model.cut_index is not None:
+        for i in range(model.rover.n_wheels):
+            pattern[model.cut_index + i, :] = 1
+            pattern[model.offsets[i]: model.offsets[i + 1], model.cut_index + i] = 1
+    if model.soc_index is not None:
+        coupled.append(model.soc_index)
+        pattern[model.soc_index:, :] = 1  # the charge and the energies: quadratures of everything
+    for c in coupled:
+        pattern[N_CHASSIS: model.offsets[-1], c] = 1
     return pattern
 
 
@@ -184,6 +294,8 @@ def simulate_reference(
     terrain: Terrain | None = None,
     suspension: DampingLaw | None = None,
     seats: Sequence[tuple[float, float, float]] = (),
+    drivetrain: Drivetrain | None = None,
+    motor_failures: Mapping[int, float] | None = None,
 ) -> RunResult:
     """Solve the rover's equations from static equilibrium at ``initial_speed`` [m/s].
 
@@ -192,7 +304,10 @@ def simulate_reference(
     None: level). A speed hold in ``inputs`` is solved as the continuous PI
     controller the driver unit samples; a ``suspension`` law commands the
     dampers continuously (the controller unit samples it). ``seats`` (x, y, z) [m]: the crew seats
-    whose accelerations are recorded. ``max_step`` [s] bounds the solver's
+    whose accelerations are recorded. A ``drivetrain`` puts its motors on its motored wheels and
+    its battery behind them; ``motor_failures`` (wheel -> time [s]): from then on that motor gives
+    nothing and draws nothing. With traction control in ``inputs`` the default method is BDF
+    (Radau's Newton iteration diverged at the kinks of the cut integrals' bounds). ``max_step`` [s] bounds the solver's
     step: by default none on level ground, :data:`TERRAIN_MAX_STEP` on a
     terrain, whose kinks and lift-offs a large step would leap over into
     divergence. Signals are sampled every
@@ -200,7 +315,7 @@ def simulate_reference(
     """
     if inputs.n_wheels != rover.n_wheels:
         raise ValueError(f"inputs for {inputs.n_wheels} wheels given to a {rover.n_wheels}-wheel rover")
-    model = _Model(rover, inputs, terrain, suspension, seats)
+    model = _Model(rover, inputs, terrain, suspension, seats, drivetrain, motor_failures)
     y0 = np.zeros(model.n_states)
     y0[chassis.ChassisState._fields.index("vx")] = initial_speed
     for i, params in enumerate(rover.wheels):
@@ -208,6 +323,8 @@ def simulate_reference(
         y0[model.offsets[i]: model.offsets[i + 1]] = wheel.initial_state(params, omega)[: wheel.state_size(params)]
     if inputs.speed_hold is not None:
         y0[model.speed_index] = inputs.speed_hold.torque0
+    if drivetrain is not None:
+        y0[model.soc_index] = drivetrain.battery.initial_soc
 
     n_out = int(round(stop_time / output_interval))
     t_out = np.array([k * output_interval for k in range(n_out + 1)])
@@ -216,6 +333,8 @@ def simulate_reference(
     states[0] = y0
     if max_step is None:
         max_step = math.inf if terrain is None else TERRAIN_MAX_STEP
+    if inputs.traction is not None and method == "Radau":
+        method = "BDF"  # the cut integrals' bounds make the right-hand side kink, where Radau's Newton iteration diverges
     options = dict(method=method, rtol=rtol, atol=atol, max_step=max_step)
     if method in ("Radau", "BDF"):
         options["jac_sparsity"] = _sparsity(model)
@@ -235,6 +354,8 @@ def simulate_reference(
         states[inside] = sol.y[:, :-1].T
         y = sol.y[:, -1]
         states[np.abs(t_out - t_b) <= _TIME_EPS] = y
+    if drivetrain is not None and states[:, model.soc_index].min() < 0.0:
+        raise RuntimeError("the battery empties before the end: the reference does not end a run there (shorten it)")
     return _signals(model, t_out, states)
 
 
@@ -253,10 +374,14 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
         names += ["driver.cross_track_error", "driver.heading_error", "driver.path_progress"]
     if model.yaw_hold is not None:
         names += ["driver.yaw_rate_target"]
+    dt = model.drivetrain
+    if dt is not None:
+        names += [f"motor{i}.{v}" for i in dt.motored for v in (*MOTOR_OUTPUTS, *MOTOR_ENERGIES)]
+        names += ["battery.soc", *(f"battery.{v}" for v in (*BATTERY_OUTPUTS, *BATTERY_ENERGIES))]
     table = np.empty((len(t_out), len(names)))
     model.rewind()
     for k, (t, y) in enumerate(zip(t_out, states)):
-        cs, g, units, loads, pursuit = model.evaluate(y, float(t))
+        cs, g, units, loads, pursuit, _, motors = model.evaluate(y, float(t))
         grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
         body = chassis.body_acceleration(rover.chassis, cs, loads, *grades)
         row = [*cs, body.ax, body.ay, chassis.sideslip(cs), body.az]
@@ -272,8 +397,24 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
             row += [pursuit.cross_track, pursuit.heading_error, pursuit.progress]
         if model.yaw_hold is not None:
             row += [model.yaw_rate_target(float(t), cs, pursuit)]
+        if dt is not None:
+            row += _drivetrain_row(model, y, units, motors)
         table[k] = row
     return RunResult(t_out, {name: table[:, j].copy() for j, name in enumerate(names)}, {"solver": "reference"})
+
+
+def _drivetrain_row(model: _Model, y: np.ndarray, units, motors: _Motors) -> list[float]:
+    """The motors' and the battery's signals at one sample, in the order :func:`_signals` names them."""
+    dt = model.drivetrain
+    row: list[float] = []
+    energies = iter(y[model.soc_index + 1:].tolist())
+    for i in dt.motored:
+        row += [motors.torque[i], dt.motor.gear_ratio * units[i - 1][1].omega, motors.power[i], motors.loss[i]]
+        row += [next(energies) for _ in MOTOR_ENERGIES]
+    soc = float(y[model.soc_index])
+    voltage = dt.battery.open_circuit_voltage(soc) - dt.battery.internal_resistance * motors.current
+    row += [soc, motors.terminal, motors.brake, motors.current, voltage, dt.battery.energy_left(soc)]
+    return row + list(energies)
 
 
 def simulate_wheel_reference(
