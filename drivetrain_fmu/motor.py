@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,23 @@ class Motor:
     def electrical_power(self, shaft_torque: float, shaft_speed: float) -> float:
         """P_e = tau_m omega_m + R (tau_m/k_t)^2 + c_f |omega_m| [W]; negative when the motor regenerates."""
         return shaft_torque * shaft_speed + self.copper_loss(shaft_torque) + self.idle_loss(shaft_speed)
+
+    def operate(self, command: float, wheel_speed: float, scale: float) -> Operation:
+        """The motor driving a wheel at ``wheel_speed`` [rad/s] on the wheel-torque ``command`` [N m]:
+        clipped to the envelope, then scaled by the battery's ``scale``."""
+        shaft_speed = self.gear_ratio * wheel_speed
+        tau = scale * self.shaft_torque(command, wheel_speed)
+        loss = self.copper_loss(tau) + self.idle_loss(shaft_speed)
+        return Operation(self.gear_ratio * tau, shaft_speed, tau * shaft_speed + loss, loss)
+
+
+class Operation(NamedTuple):
+    """What a motor does at one instant."""
+
+    wheel_torque: float  # G tau_m [N m]
+    shaft_speed: float  # [rad/s]
+    power: float  # electrical [W], negative regenerating
+    loss: float  # copper, friction and iron [W]
 
 
 @dataclass(frozen=True)

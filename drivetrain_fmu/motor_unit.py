@@ -48,12 +48,10 @@ class Motor(AlgebraicUnit):
             values["motor_speed"] = shaft_speed
             return values
         need = demand(motor, float(v["torque_command"]), omega)
-        scale = float(v["torque_scale"])
-        tau = scale * motor.shaft_torque(float(v["torque_command"]), omega)
-        loss = motor.copper_loss(tau) + motor.idle_loss(shaft_speed)
-        return {"torque": motor.gear_ratio * tau, "motor_speed": shaft_speed,
+        run = motor.operate(float(v["torque_command"]), omega, float(v["torque_scale"]))
+        return {"torque": run.wheel_torque, "motor_speed": shaft_speed,
                 "available_torque": motor.gear_ratio * motor.torque_limit(shaft_speed),
-                "power": tau * shaft_speed + loss, "loss_power": loss,
+                "power": run.power, "loss_power": run.loss,
                 "demand.mechanical": need.mechanical, "demand.copper": need.copper, "demand.idle": need.idle}
 
     def initialized(self) -> None:

@@ -7,8 +7,8 @@ import pytest
 
 from orchestrator.apps.cli import main
 from orchestrator.apps.runner import run_scenario
-from orchestrator.apps.scenario import ScenarioError, load_scenario
-from orchestrator.apps.study import KEY_FIGURES, load_study, plot_study, run_study
+from orchestrator.apps.scenario import ScenarioError, load_scenario, scenario_from_data
+from orchestrator.apps.study import KEY_FIGURES, case_data, load_study, plot_study, run_study
 
 from .runs import SCENARIO_DIR
 
@@ -95,6 +95,18 @@ def test_monte_carlo_draws_are_seeded_and_in_range():
     assert all(30.0 <= c["soil.friction_angle_deg"] <= 40.0 and 100.0 <= c["soil.cohesion"] <= 250.0 for c in a.cases)
 
 
+def test_a_study_sets_keys_in_every_case(tmp_path):
+    f = tmp_path / "set.toml"
+    f.write_text(f'base = "{SCENARIO_DIR / "grade_climb.toml"}"\n[set]\n"run.duration" = 7.0\n"drivetrain.hotel_load" = 900.0\n'
+                 '[grid]\n"vehicle.wheels" = [4, 6]\n')
+    study = load_study(f)
+    assert study.axes == ["vehicle.wheels"] and len(study.cases) == 2
+    for values in study.cases:
+        scenario = scenario_from_data(case_data(study, values), study.base_file)
+        assert scenario.duration == 7.0 and scenario.drivetrain["battery"]["hotel_load"] == 900.0
+        assert scenario.n_wheels == values["vehicle.wheels"]
+
+
 @pytest.mark.parametrize("text, expected", [
     ('colour = 1\nbase = "x"', "colour: unknown key"),
     ("name = 'x'", "base: missing; expected the path of the base scenario file"),
@@ -104,6 +116,9 @@ def test_monte_carlo_draws_are_seeded_and_in_range():
     (f'base = "{SCENARIO_DIR / "front_steer.toml"}"\n[monte_carlo]\ndraws = 3\n[monte_carlo.uniform]\n"soil.cohesion" = [5.0, 1.0]',
      "monte_carlo.uniform.soil.cohesion: expected [low, high] with low <= high"),
     (f'base = "{SCENARIO_DIR / "front_steer.toml"}"\n[grid]\n"run.duration.x" = [1]', "key run.duration.x: passes through a value of the base scenario that is not a table"),
+    (f'base = "{SCENARIO_DIR / "front_steer.toml"}"\nset = 3', "set: expected a table of key = value, set in every case"),
+    (f'base = "{SCENARIO_DIR / "front_steer.toml"}"\n[set]\n"run.duration.x" = 1', "set.run.duration.x: passes through a value of the base scenario"),
+    (f'base = "{SCENARIO_DIR / "front_steer.toml"}"\n[set]\n"driver.slip_target" = 0.3', "driver.slip_target: a traction-control setting needs"),
 ])
 def test_malformed_studies(tmp_path, text, expected):
     f = tmp_path / "bad.toml"

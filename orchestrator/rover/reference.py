@@ -47,7 +47,7 @@ TERRAIN_MAX_STEP = 0.01  # [s]
 _TIME_EPS = 1e-9  # [s] output instants this close to a switching instant are taken at it
 
 CHASSIS_OUTPUTS = (*chassis.ChassisState._fields, "ax", "ay", "sideslip", "az")
-MOTOR_ENERGIES = ("drive_energy", "generated_energy", "loss_energy")  # the motors' integrals the reference solves
+SOLVED_MOTOR_ENERGIES = ("drive_energy", "generated_energy", "loss_energy")  # the motors' integrals the reference solves
 MOTOR_OUTPUTS = ("torque", "motor_speed", "power", "loss_power")
 BATTERY_OUTPUTS = ("bus_power", "brake_power", "current", "voltage", "energy_left")
 
@@ -108,7 +108,7 @@ class _Model:
         self.failed_at = dict(motor_failures or {})
         # the state of charge, then each motor's energies, then the battery's
         self.soc_index = end if drivetrain is not None else None
-        end += 0 if drivetrain is None else 1 + len(MOTOR_ENERGIES) * len(drivetrain.motored) + len(BATTERY_ENERGIES)
+        end += 0 if drivetrain is None else 1 + len(SOLVED_MOTOR_ENERGIES) * len(drivetrain.motored) + len(BATTERY_ENERGIES)
         self.n_states = end
         self.outside = asdict(rover.wheels[0].soil)  # the soil map's soil outside its regions
         self._soils: dict[tuple, wheel.WheelUnitParams] = {}
@@ -208,15 +208,10 @@ class _Model:
         soc = float(y[self.soc_index])
         needs = [demand(dt.motor, commands[i - 1], omega[i]) for i in working]
         scale = torque_scale(needs, dt.battery.hotel_load, dt.battery.deliverable_power(soc))
-        m, torque, power, loss = dt.motor, {}, {}, {}
+        torque, power, loss = {}, {}, {}
         for i in dt.motored:
-            if i not in working:
-                torque[i] = power[i] = loss[i] = 0.0
-                continue
-            tau = scale * m.shaft_torque(commands[i - 1], omega[i])
-            shaft_speed = m.gear_ratio * omega[i]
-            loss[i] = m.copper_loss(tau) + m.idle_loss(shaft_speed)
-            torque[i], power[i] = m.gear_ratio * tau, tau * shaft_speed + loss[i]
+            run = dt.motor.operate(commands[i - 1], omega[i], scale) if i in working else None
+            torque[i], power[i], loss[i] = (0.0, 0.0, 0.0) if run is None else (run.wheel_torque, run.power, run.loss)
         terminal, brake = dt.battery.terminal_power(sum(power.values()))
         return _Motors(torque, power, loss, terminal, brake, dt.battery.current(terminal, soc))
 
@@ -376,7 +371,7 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
         names += ["driver.yaw_rate_target"]
     dt = model.drivetrain
     if dt is not None:
-        names += [f"motor{i}.{v}" for i in dt.motored for v in (*MOTOR_OUTPUTS, *MOTOR_ENERGIES)]
+        names += [f"motor{i}.{v}" for i in dt.motored for v in (*MOTOR_OUTPUTS, *SOLVED_MOTOR_ENERGIES)]
         names += ["battery.soc", *(f"battery.{v}" for v in (*BATTERY_OUTPUTS, *BATTERY_ENERGIES))]
     table = np.empty((len(t_out), len(names)))
     model.rewind()
@@ -410,7 +405,7 @@ def _drivetrain_row(model: _Model, y: np.ndarray, units, motors: _Motors) -> lis
     energies = iter(y[model.soc_index + 1:].tolist())
     for i in dt.motored:
         row += [motors.torque[i], dt.motor.gear_ratio * units[i - 1][1].omega, motors.power[i], motors.loss[i]]
-        row += [next(energies) for _ in MOTOR_ENERGIES]
+        row += [next(energies) for _ in SOLVED_MOTOR_ENERGIES]
     soc = float(y[model.soc_index])
     voltage = dt.battery.open_circuit_voltage(soc) - dt.battery.internal_resistance * motors.current
     row += [soc, motors.terminal, motors.brake, motors.current, voltage, dt.battery.energy_left(soc)]
