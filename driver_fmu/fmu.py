@@ -166,6 +166,9 @@ class DriverSchedule(HeldValues, PortSlave):
             self._traction = TractionControl(*(v[n] for n in TRACTION_PARAMETERS[1:]))
         return self._traction
 
+    def initialized(self) -> None:
+        _ = self.traction  # a bad traction-control setting fails here, named, not at the first step
+
     def _gains(self, which: str) -> PIGains:
         if which not in self._gains_cache:
             names = SPEED_HOLD_PARAMETERS[:2] if which == "speed" else YAW_HOLD_PARAMETERS[:2]

@@ -194,3 +194,4 @@ def test_bad_traction_settings_get_one_line_naming_the_key(tmp_path, capsys, ext
     assert main(["run", str(scenario), "--out", str(tmp_path / "out"), "--no-report"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0], err
+
