@@ -217,6 +217,7 @@ def test_a_failed_motor_gives_no_torque_and_draws_no_power(tmp_path, fmu_dir, mo
     ("[drivetrain.motor]\nmax_torque = 10.0\nmax_power = 5000.0\nmax_speed = 100.0\n", "drivetrain.motor.max_power"),
     ("[drivetrain.battery]\ninitial_soc = 0.0\n", "drivetrain.battery.initial_soc"),
     ("[drivetrain.motor]\ntorque = 3.0\n", "drivetrain.motor.torque"),
+    ('[[events]]\ntime = 1.0\nmotor_failure = "rear-left"\nmode = "stuck"\n', "events[0].mode"),
 ])
 def test_bad_drivetrain_input_gets_one_line_naming_the_key(tmp_path, capsys, extra, key):
     scenario = _climb(tmp_path, "bad", 1.0, extra)
@@ -242,12 +243,12 @@ def test_check_knows_the_motor_and_battery_contracts(fmu_dir, capsys):
 
 def test_the_cosimulation_equals_the_monolithic_reference_with_motors_battery_and_traction_control(tmp_path, fmu_dir, monkeypatch):
     """6 s of the 8 deg climb at 5 km/h with the default drivetrain, traction control at a slip target of 0.3
-    (below the 0.48 the front wheels need: the control holds them there) and the rear-left motor failing at
-    3 s: the co-simulated FMUs against the same equations as one ODE (--reference)."""
+    (below the 0.48 the front wheels need: the control holds them there) and the rear-left motor seizing at
+    3 s (its wheel held still, skidding): the co-simulated FMUs against the same equations as one ODE (--reference)."""
     monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
     extra = ("[drivetrain]\nhotel_load = 1500.0\n[drivetrain.battery]\ninitial_soc = 0.8\n"
              "[driver]\ntraction_control = true\nslip_target = 0.3\n"
-             '[[events]]\ntime = 3.0\nmotor_failure = "rear-left"\n')
+             '[[events]]\ntime = 3.0\nmotor_failure = "rear-left"\nmode = "locked"\n')
     scenario = _climb(tmp_path, "both", 6.0, extra)
     runs = {}
     for name, more in (("cosim", ()), ("reference", ("--reference",))):
@@ -258,13 +259,20 @@ def test_the_cosimulation_equals_the_monolithic_reference_with_motors_battery_an
     assert np.max(np.abs(c["chassis.X"] - r["chassis.X"])) < 1e-3 * r["chassis.X"][-1]  # 3.8 mm of 6.4 m
     assert np.max(np.abs(c["chassis.yaw"] - r["chassis.yaw"])) < 1e-3  # [rad]: the failure yaws it
     assert abs(r["chassis.yaw"][-1]) > 0.01
-    settled = r["time"] > 1.0  # the cut's first bite (0.2-0.4 s): the sampled law and the continuous one differ by up to 8 N m
+    # after the cut's first bite (0.2-0.4 s: the sampled law and the continuous one differ by up to 8 N m), and
+    # while the rover moves faster than 0.4 m/s: it slows toward a stall, the wheels' spin into the range where the
+    # cutting fades (below 4 rad/s), and the two part there (3 N m at 0.25 m/s, 5 N m at 0.11 m/s); before, 2.5 N m at most
+    settled = (r["time"] > 1.0) & (r["chassis.vx"] > 0.4)
     for i in range(1, 7):
         torque, slip = np.abs(c[f"wheel{i}.torque"] - r[f"wheel{i}.torque"]), np.abs(c[f"wheel{i}.slip"] - r[f"wheel{i}.slip"])
-        assert torque.max() < 10.0 and torque[settled].max() < 0.5, i  # [N m] of 330
-        assert slip.max() < 0.015 and slip[settled].max() < 5e-3, i  # the failed wheel freed at 3 s: 0.004
+        assert torque.max() < 10.0 and torque[settled].max() < 3.0, i  # [N m] of 300: 1 %
+        assert slip.max() < 0.015 and slip[settled].max() < 5e-3, i
     assert np.max(r["wheel1.slip"]) < 0.3 + 0.05 and r["wheel1.slip"][-1] == pytest.approx(0.3, abs=1e-3)
-    assert np.all(r["motor5.power"][r["time"] >= 3.0] == 0.0)
+    locked = r["time"] >= 3.0
+    assert np.all(r["motor5.power"][locked] == 0.0)
+    after = r["time"] > 3.0  # both record the sample at 3 s as the wheel was before it locks
+    assert np.all(c["wheel5.omega"][after] == 0.0) and np.all(r["wheel5.omega"][after] == 0.0)
+    assert np.all(c["wheel5.slip"][r["time"] >= 3.1] == -1.0) and np.all(c["wheel5.Fx"][r["time"] >= 3.1] < -500.0)  # it skids, braking
     assert kc["final_soc"] == pytest.approx(kr["final_soc"], abs=1e-7)
     for name in ("battery_energy", "drive_energy", "loss_energy", "hotel_energy"):
         assert kc[name] == pytest.approx(kr[name], rel=1e-3), name

@@ -146,3 +146,26 @@ def test_the_spin_follows_a_hub_velocity_ramp_within_a_step():
     error_ramped = abs(ramped.omega - fine.omega) * rim
     assert error_held > 5e-4  # [m/s] of rim speed: the spin ended near the mean velocity
     assert error_ramped < error_held / 20  # 38x closer, measured
+
+
+@pytest.mark.parametrize("transient", [False, True])
+def test_a_locked_wheel_is_held_still_and_skids(transient):
+    from dataclasses import replace
+
+    from wheel_fmu.types import initial_state
+    from wheel_fmu.unit import hub_sensitivity
+
+    p = replace(P6, transient_slip=transient, spin_locked=True)
+    x = x0 = initial_state(p, 2.0)  # turning when it locks
+    u = WheelInputs(hub_vx=1.0, torque=300.0)  # whatever the torque
+    for _ in range(50):
+        x = advance(p, x, u, 0.01).state
+        assert x.omega == 0.0
+    out = outputs(p, x, u)
+    assert out.slip == -1.0 and out.Fx_gross < 0.0  # skidding: the ground brakes it
+    assert derivative(p, x, u, out)[2] == 0.0
+    free = replace(p, spin_locked=False)
+    assert derivative(free, x, u)[2] > 0.0
+    if not transient:  # the forces' law: a held spin does not relax toward the hub speed
+        locked_law, free_law = hub_sensitivity(p, x0, u, 0.01), hub_sensitivity(free, x0, u, 0.01)
+        assert locked_law.dFx_dvx != free_law.dFx_dvx

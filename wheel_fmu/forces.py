@@ -221,7 +221,7 @@ def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutp
     rates = (
         x.vz_unsprung,
         (out.wheel_load - out.Fz) / p.unsprung_mass - normal_gravity(p, u),
-        (u.torque - p.traction_lever * out.Fx_gross) / p.spin_inertia,
+        0.0 if p.spin_locked else (u.torque - p.traction_lever * out.Fx_gross) / p.spin_inertia,
     )
     if not p.transient_slip:
         return rates

@@ -120,6 +120,8 @@ def _spin_step(
     ``guess`` is where the iteration starts (default ``omega0``). Returns the
     root and G'(root) = 1 + h r^2 F'/J, the stiffness of the step.
     """
+    if p.spin_locked:
+        return 0.0, 1.0
     r = p.wheel_radius
     lever = p.traction_lever  # r, or r + h for §3's traction at the grouser tips
     gain = h / p.spin_inertia
@@ -229,6 +231,8 @@ def advance(
     """
     if h <= 0.0:
         return StepResult(x, substep, patch)
+    if p.spin_locked:  # held still from the first step it is locked on: the spin does not follow the torque
+        x = x._replace(omega=0.0)
     if p.transient_slip:
         return _advance_transient(p, x, u, h, substep, patch)
     ax, ay = hub_acceleration
@@ -400,7 +404,7 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
             q, damping = stages[stage]
             dj = shear_rates(r * y[_SPIN], v_xw, v_yw, y[_JX], y[_JY], q.contact_length, v_eps)
             _, fx, _ = traction_from_shear(q, y[_JX], y[_JY], soil, dj, damping)
-            return [(u.torque - r * fx) / inertia, dj[0], dj[1]]
+            return [0.0 if p.spin_locked else (u.torque - r * fx) / inertia, dj[0], dj[1]]
 
         length = max(patch.contact_length, patch_1.contact_length, 1e-3)
         y_1, ratio = _ros2_step(rates, state[_OMEGA:_SIGMA], dt, (rtol * v_eps / r, rtol * length, rtol * length), rtol)

@@ -120,13 +120,15 @@ _PARAMETERS = [
     Port("grouser_height", "parameter", "m", "Grouser height h; the traction acts at the grouser tips (model §12; 0: a smooth rim)",
          0.0, variability="fixed"),
     Port("grouser_count", "parameter", "1", "Number of grousers on the rim (0 with a smooth rim)", 0, variability="fixed", type="Integer"),
+    Port("spin_locked", "parameter", "1", "1: the wheel is held still (a seized motor or gear): its spin stays 0 whatever the"
+         " torque, and the ground skids it; 0: it turns (tunable: a failure sets it during a run)", 0, type="Integer"),
 ]
 
 PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *LAW_OUTPUTS, *_PARAMETERS]
 
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
 assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip", "soil_model", "wong_reece",
-                                                                        "slip_sinkage", "grouser_height", "grouser_count"}
+                                                                        "slip_sinkage", "grouser_height", "grouser_count", "spin_locked"}
 assert set(_WONG_REECE_PARAMETERS) == {f.name for f in fields(WongReece)}
 assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
 assert all(getattr(Soil(), name) == start for name, (_, _, start) in SOIL_FIELDS.items())
@@ -154,7 +156,7 @@ def params_from_values(values: dict[str, float]) -> WheelUnitParams:
     return WheelUnitParams(soil=soil, transient_slip=bool(values["transient_slip"]), soil_model=SOIL_MODELS[int(values["soil_model"])],
                            wong_reece=wong_reece, slip_sinkage=SLIP_SINKAGES[int(values["slip_sinkage"])],
                            grouser_height=values["grouser_height"], grouser_count=int(values["grouser_count"]),
-                           **{name: values[name] for name in _UNIT_PARAMETERS})
+                           spin_locked=bool(values["spin_locked"]), **{name: values[name] for name in _UNIT_PARAMETERS})
 
 
 def ground_soil(values: dict[str, float]) -> Soil:

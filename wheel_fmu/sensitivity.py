@@ -103,7 +103,7 @@ def _relaxed(p: WheelUnitParams, h: float, fixed: tuple[float, float, float, flo
     spin ``by_spin`` (None: the forces do not follow the spin's relaxation), and F_x,gross's in the hub
     velocity ``gross_by_v`` and the spin ``gross_spin`` (see :func:`hub_sensitivity`)."""
     d = list(fixed)
-    rate = p.traction_lever * gross_spin / p.spin_inertia * h if by_spin is not None else 0.0
+    rate = p.traction_lever * gross_spin / p.spin_inertia * h if by_spin is not None and not p.spin_locked else 0.0
     if rate > 1e-9:
         share = 1.0 - (1.0 - math.exp(-rate)) / rate if rate > 1e-4 else 0.5 * rate
         shift_vx = -gross_by_v[0] / gross_spin  # d w_eq / d v

@@ -41,7 +41,8 @@ class WheelUnitParams:
     ``slip_sinkage`` "ding" lets either soil model's sinkage exponent grow with slip,
     n + n1 max(s, 0) (model §12, the soil's ``n1``); ``grouser_height`` [m] and
     ``grouser_count`` give the rim's grousers, which shear the soil at their tips (model §12).
-    Both with the steady slip model.
+    Both with the steady slip model. ``spin_locked``: the wheel is held still (a seized motor
+    or gear, model §13): its spin stays 0 whatever the torque, and the ground skids it.
     """
 
     unsprung_mass: float = 100.0
@@ -64,6 +65,7 @@ class WheelUnitParams:
     slip_sinkage: str = "none"
     grouser_height: float = 0.0
     grouser_count: int = 0
+    spin_locked: bool = False
 
     def __post_init__(self) -> None:
         if self.soil_model not in SOIL_MODELS:

@@ -166,7 +166,7 @@ def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, 
         system.rover, inputs, initial_speed=scenario.initial_speed, stop_time=scenario.duration,
         output_interval=scenario.output_interval or scenario.step_size, terrain=scenario.terrain, suspension=system.suspension,
         seats=scenario.seats, drivetrain=system.drivetrain,
-        motor_failures={f.wheel_index: f.time for f in scenario.motor_failures()},
+        motor_failures={f.wheel_index: (f.time, f.locked) for f in scenario.motor_failures()},
     )
     result.to_csv(csv)
     seat_figures, summary["ride_note"] = ride_figures(result, scenario.n_wheels, len(scenario.seats), scenario.ride_start)

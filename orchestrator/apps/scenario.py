@@ -100,6 +100,7 @@ def _yaw_rate_schedule(table: Table) -> Schedule:
 
 _SPEED_SETTINGS = ("speed_bandwidth", "speed_gain", "speed_integral_gain")
 _YAW_SETTINGS = ("yaw_bandwidth", "yaw_rate_gain", "yaw_rate_integral_gain", "heading_gain")
+FAILURE_MODES = ("free", "locked")  # a failed motor's wheel turns freely, or is held still
 _TRACTION_SETTINGS = ("slip_target", "traction_control_rate", "traction_control_gain")
 
 
@@ -509,7 +510,8 @@ def _events(top: Table, probe: Scenario, duration: float) -> tuple[MotorFailure 
         time = t.number("time", required=True, minimum=0.0, maximum=duration)
         if t.has("motor_failure"):
             ref = t.raw("motor_failure")
-            events.append(MotorFailure(time, ref, probe.wheel_index(ref, t.key("motor_failure"))))
+            mode = t.string("mode", "free", choices=FAILURE_MODES)
+            events.append(MotorFailure(time, ref, probe.wheel_index(ref, t.key("motor_failure")), locked=mode == "locked"))
         elif t.has("parameter"):
             unit_ref = t.raw("unit")
             if unit_ref is None:

@@ -83,7 +83,7 @@ class _Model:
 
     def __init__(self, rover, inputs: DriveInputs, terrain: Terrain | None, suspension: DampingLaw | None = None,
                  seats: Sequence[tuple[float, float, float]] = (), drivetrain: Drivetrain | None = None,
-                 motor_failures: Mapping[int, float] | None = None) -> None:
+                 motor_failures: Mapping[int, tuple[float, bool]] | None = None) -> None:
         self.rover = rover
         self.suspension = suspension
         self.seats = tuple(seats)
@@ -105,7 +105,10 @@ class _Model:
         self.cut_index = end if self.traction is not None else None  # one cut integral per wheel
         end += rover.n_wheels if self.traction is not None else 0
         self.drivetrain = drivetrain
-        self.failed_at = dict(motor_failures or {})
+        failures = dict(motor_failures or {})
+        self.failed_at = {i: time for i, (time, _) in failures.items()}
+        self.locked_at = {i: time for i, (time, locked) in failures.items() if locked}
+        self._locked = {i: replace(self.rover.wheels[i - 1], spin_locked=True) for i in self.locked_at}
         # the state of charge, then each motor's energies, then the battery's
         self.soc_index = end if drivetrain is not None else None
         end += 0 if drivetrain is None else 1 + len(SOLVED_MOTOR_ENERGIES) * len(drivetrain.motored) + len(BATTERY_ENERGIES)
@@ -176,6 +179,8 @@ class _Model:
         flat = y.tolist()
         units = []
         for i, (params, (xi, yi)) in enumerate(zip(self.rover.wheels, self.positions)):
+            if t >= self.locked_at.get(i + 1, math.inf):
+                params = self._locked[i + 1]
             if g is not None and self.terrain.soil_regions:
                 params = self._on_soil(params, self.terrain.soil_at(*g.points[i], self.outside))
             ws = wheel.WheelState(*flat[self.offsets[i]: self.offsets[i + 1]])
@@ -290,7 +295,7 @@ def simulate_reference(
     suspension: DampingLaw | None = None,
     seats: Sequence[tuple[float, float, float]] = (),
     drivetrain: Drivetrain | None = None,
-    motor_failures: Mapping[int, float] | None = None,
+    motor_failures: Mapping[int, tuple[float, bool]] | None = None,
 ) -> RunResult:
     """Solve the rover's equations from static equilibrium at ``initial_speed`` [m/s].
 
@@ -300,8 +305,9 @@ def simulate_reference(
     controller the driver unit samples; a ``suspension`` law commands the
     dampers continuously (the controller unit samples it). ``seats`` (x, y, z) [m]: the crew seats
     whose accelerations are recorded. A ``drivetrain`` puts its motors on its motored wheels and
-    its battery behind them; ``motor_failures`` (wheel -> time [s]): from then on that motor gives
-    nothing and draws nothing. With traction control in ``inputs`` the default method is BDF
+    its battery behind them; ``motor_failures`` (wheel -> (time [s], locked)): from then on that
+    motor gives nothing and draws nothing (its torque schedules in ``inputs`` are cut there), and
+    a locked one holds its wheel still. With traction control in ``inputs`` the default method is BDF
     (Radau's Newton iteration diverged at the kinks of the cut integrals' bounds). ``max_step`` [s] bounds the solver's
     step: by default none on level ground, :data:`TERRAIN_MAX_STEP` on a
     terrain, whose kinks and lift-offs a large step would leap over into
@@ -323,7 +329,8 @@ def simulate_reference(
 
     n_out = int(round(stop_time / output_interval))
     t_out = np.array([k * output_interval for k in range(n_out + 1)])
-    edges = [0.0, *inputs.breakpoints(0.0, stop_time), stop_time]
+    locks = [t for t in model.locked_at.values() if 0.0 < t < stop_time]
+    edges = [0.0, *sorted({*inputs.breakpoints(0.0, stop_time), *locks}), stop_time]
     states = np.empty((len(t_out), len(y0)))
     states[0] = y0
     if max_step is None:
@@ -334,7 +341,12 @@ def simulate_reference(
     if method in ("Radau", "BDF"):
         options["jac_sparsity"] = _sparsity(model)
     y = y0
+    spin = wheel.WheelState._fields.index("omega")
     for t_a, t_b in zip(edges, edges[1:]):
+        for i, t_lock in model.locked_at.items():  # the wheel stops where it locks
+            if t_a >= t_lock - _TIME_EPS:
+                y = y.copy()
+                y[model.offsets[i - 1] + spin] = 0.0
         # Inputs of the segment [t_a, t_b): a schedule switching at t_b must
         # not leak into the segment's last evaluations.
         t_last = math.nextafter(t_b, t_a)

@@ -53,14 +53,16 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class MotorFailure:
-    """The motor of one wheel fails at ``time`` [s]: its torque is zero from then on."""
+    """The motor of one wheel fails at ``time`` [s]: its torque is zero from then on, and with
+    ``locked`` the wheel is held still (a seized motor or gear) instead of turning freely."""
 
     time: float
     wheel: int | str  # as given: a number or a position label (``rear-left``)
     wheel_index: int  # 1-based
+    locked: bool = False
 
     def as_dict(self) -> dict[str, Any]:
-        return {"time": self.time, "motor_failure": self.wheel, "wheel_index": self.wheel_index}
+        return {"time": self.time, "motor_failure": self.wheel, "wheel_index": self.wheel_index, "mode": "locked" if self.locked else "free"}
 
 
 @dataclass(frozen=True)
@@ -283,8 +285,10 @@ class Scenario:
         return [e for e in self.events if isinstance(e, MotorFailure)]
 
     def parameter_events(self) -> list[ParameterChange]:
-        """The parameter settings, and with a drivetrain each failed motor's ``failed`` (its losses stop too)."""
+        """The parameter settings, a locked wheel's ``spin_locked``, and with a drivetrain each failed motor's
+        ``failed`` (its losses stop too)."""
         changes = [ParameterChange(e.time, e.unit_name, e.parameter, e.value) for e in self.events if isinstance(e, ParameterSetting)]
+        changes += [ParameterChange(f.time, f"wheel{f.wheel_index}", "spin_locked", 1) for f in self.motor_failures() if f.locked]
         if self.drivetrain is not None:
             changes += [ParameterChange(f.time, f"{MOTOR}{f.wheel_index}", "failed", 1) for f in self.motor_failures()
                         if f.wheel_index in self.driven_wheels()]
