@@ -53,6 +53,8 @@ from .steering import wheel_angles
 from .traction import TractionControl
 
 _NO_PATH = Pursuit(0.0, 0.0, 0.0, 0.0, 0.0)
+# each wheel's (slip, spin) input names, built once: the traction control reads them at every get and step
+_TRACTION_INPUTS = tuple((f"wheel{i}.slip", f"wheel{i}.omega") for i in range(1, MAX_WHEELS + 1))
 
 
 class _Hold:
@@ -226,8 +228,8 @@ class DriverSchedule(HeldValues, PortSlave):
         traction = self.traction
         if not closed_loop or traction is None:
             return torque
-        v = self._values
-        return traction.torque(torque, self._cuts[wheel], v[f"wheel{wheel + 1}.slip"], v[f"wheel{wheel + 1}.omega"])
+        slip, omega = _TRACTION_INPUTS[wheel]
+        return traction.torque(torque, self._cuts[wheel], self._values[slip], self._values[omega])
 
     def _command(self, wheel: int, *, closed_loop: bool) -> float:
         """The schedule's torque, with the holds' when ``closed_loop``, before any traction control."""
@@ -261,7 +263,8 @@ class DriverSchedule(HeldValues, PortSlave):
         if traction is not None:  # on the command at the communication point, before the holds move on
             for i in range(len(program.torque)):
                 command = self._command(i, closed_loop=True)
-                self._cuts[i] = traction.advance(self._cuts[i], command, v[f"wheel{i + 1}.slip"], v[f"wheel{i + 1}.omega"], step_size)
+                slip, omega = _TRACTION_INPUTS[i]
+                self._cuts[i] = traction.advance(self._cuts[i], command, v[slip], v[omega], step_size)
         if program.speed is not None:
             target = program.speed.at_communication_point(current_time)
             self._speed_hold.advance(self._gains("speed"), v["hold_torque0"], target, self._held_speed(), step_size)
