@@ -30,8 +30,18 @@ from .wong_reece import ContactTable
 
 
 def suspension_force(p: WheelUnitParams, u: WheelInputs, z_u: float, vz_u: float) -> float:
-    """Total suspension force on the chassis, up positive [N] (model §3)."""
-    return p.sprung_load - p.suspension_stiffness * (u.hub_z - z_u) - suspension_damping(p, u) * (u.hub_vz - vz_u)
+    """Total suspension force on the chassis, up positive [N] (model §3, §14): the static load, the spring
+    and the damper (linear or from their tables; a damping command replaces the damper), and the stops."""
+    compression = z_u - u.hub_z
+    if p.linear_suspension:
+        force = p.sprung_load + p.suspension_stiffness * compression + suspension_damping(p, u) * (vz_u - u.hub_vz)
+    else:
+        rate = vz_u - u.hub_vz
+        spring = p.suspension_stiffness * compression if p.spring is None else p.spring.value(compression)
+        damper = suspension_damping(p, u) * rate if p.damper is None or u.damping is not None else p.damper.value(rate)
+        force = p.sprung_load + spring + damper
+    stop = p.stops.force(compression)
+    return force + stop if stop else force
 
 
 def wheel_load(p: WheelUnitParams, terrain_z: float, z_u: float) -> float:
@@ -165,7 +175,7 @@ def _wong_reece_outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, fz: f
     fx, fy = to_body_frame(fx_w, fy_w, u.steer)
     return WheelOutputs(
         fx, fy, fz, load, patch.sinkage, tr.slip, tr.slip_angle, omega, math.hypot(f_gross, tr.Fy_gross), f_gross, tr.Fy_gross,
-        fx_w, fy_w, resistance, patch.bulldozing_resistance, pull, z_u, patch.contact_length, vz_u,
+        fx_w, fy_w, resistance, patch.bulldozing_resistance, pull, z_u, patch.contact_length, vz_u, *suspension_travel(p, u, z_u),
     )
 
 
@@ -195,18 +205,26 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     else:
         tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
         fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
-    return assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer)
+    return assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer, suspension_travel(p, u, z_u))
 
 
-def assembled_outputs(x: WheelState, fz: float, patch: Contact, tr: Traction, fx_w: float, fy_w: float, steer: float) -> WheelOutputs:
-    """The outputs from the wheel-frame forces, turned into the body frame by the steering angle."""
+def suspension_travel(p: WheelUnitParams, u: WheelInputs, z_u: float) -> tuple[float, float]:
+    """(compression [m], the stops' force [N]) at the unsprung height ``z_u`` [m] (model §14)."""
+    compression = z_u - u.hub_z
+    return compression, p.stops.force(compression)
+
+
+def assembled_outputs(x: WheelState, fz: float, patch: Contact, tr: Traction, fx_w: float, fy_w: float, steer: float,
+                      travel: tuple[float, float]) -> WheelOutputs:
+    """The outputs from the wheel-frame forces, turned into the body frame by the steering angle, and the
+    suspension's ``travel`` (:func:`suspension_travel`)."""
     rc = patch.compaction_resistance
     rb = patch.bulldozing_resistance
     fx, fy = to_body_frame(fx_w, fy_w, steer)
     return WheelOutputs(
         fx, fy, fz, patch.wheel_load, patch.sinkage, tr.slip, tr.slip_angle, x.omega,
         tr.gross_traction, tr.Fx_gross, tr.Fy_gross, fx_w, fy_w, rc, rb,
-        tr.gross_traction - rc - rb, x.z_unsprung, patch.contact_length, x.vz_unsprung,
+        tr.gross_traction - rc - rb, x.z_unsprung, patch.contact_length, x.vz_unsprung, *travel,
     )
 
 

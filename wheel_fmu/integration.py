@@ -71,9 +71,11 @@ def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, 
 class _VerticalMotion:
     """The unsprung mass under held hub inputs ``u``: linear within a contact mode (ground contact or
     lifted), each mode integrated exactly, the mode being the one consistent with the load at the
-    end of the step."""
+    end of the step. A step that ends beyond a stop is taken again by :class:`_ElementMotion`
+    (the oscillator's periods, >= 0.2 s, are far longer than a communication step: a step does not
+    cross the travel and come back)."""
 
-    __slots__ = ("p", "terrain_z", "modes", "c", "m")
+    __slots__ = ("p", "u", "terrain_z", "modes", "c", "m", "stops", "_elements")
 
     def __init__(self, p: WheelUnitParams, u: WheelInputs) -> None:
         m = self.m = p.unsprung_mass
@@ -85,8 +87,11 @@ class _VerticalMotion:
         if g_z != p.gravity:  # W_0 holds m_u g, the weight is m_u g_z
             f_contact += m * (p.gravity - g_z)
         self.p = p
+        self.u = u
         self.terrain_z = u.terrain_z
         self.modes = ((k_s, base - p.sprung_load - m * g_z), (k_s + p.radial_stiffness, f_contact))  # (k, f), lifted and in contact
+        self.stops = p.stops
+        self._elements: _ElementMotion | None = None
 
     def step(self, z0: float, w0: float, h: float) -> tuple[float, float]:
         """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``)."""
@@ -97,6 +102,11 @@ class _VerticalMotion:
             z_alt, w_alt = self._solve(not start_contact, z0, w0, h)
             if (wheel_load(p, terrain_z, z_alt) > 0.0) != start_contact:
                 z1, w1 = z_alt, w_alt
+        stops = self.stops
+        if stops.penetration(z1 - self.u.hub_z) or stops.penetration(z0 - self.u.hub_z):
+            if self._elements is None:
+                self._elements = _ElementMotion(p, self.u)
+            return self._elements.step(z0, w0, h)
         return z1, w1
 
     def _solve(self, in_contact: bool, z0: float, w0: float, h: float) -> tuple[float, float]:
@@ -106,6 +116,118 @@ class _VerticalMotion:
             acc = (f - self.c * w0) / self.m
             return z0 + h * w0 + 0.5 * h * h * acc, w0 + h * acc
         return _linear_oscillator_step(z0, w0, k, self.c, self.m, f, h)
+
+
+_STOP_COURANT = 0.1  # in a stop, substep x its local rate sqrt(k/m): the linearised stop's error per substep ~ 1e-4 of the motion's
+_CROSSING_RESOLUTION = 1e-4  # of the step: how closely a substep finds where the motion passes into another piece
+
+
+class _ElementMotion:
+    """The unsprung mass under held hub inputs ``u`` with the elements of model §14: tables, stops.
+
+    The spring's and the damper's tables are piecewise linear: within one piece of each the motion
+    is a linear oscillator, stepped exactly, in the contact mode consistent with the substep's end
+    (as :class:`_VerticalMotion` takes it). A substep that ends in another
+    piece is halved until it stays in its own (down to ``_CROSSING_RESOLUTION`` of the step, where
+    it passes). In a stop, the force k_stop d^2 is linearised at the substep's start, the substeps
+    limited by ``_STOP_COURANT``."""
+
+    __slots__ = ("p", "u", "m", "g_z", "damping")
+
+    def __init__(self, p: WheelUnitParams, u: WheelInputs) -> None:
+        self.p = p
+        self.u = u
+        self.m = p.unsprung_mass
+        self.g_z = normal_gravity(p, u)
+        # a damping command replaces the damper, table or not (model §9)
+        self.damping = suspension_damping(p, u) if p.damper is None or u.damping is not None else None
+
+    def _piece(self, z: float, w: float) -> tuple[int, int, int]:
+        """Which piece of each element (spring segment, damper segment, stop side) carries (z, w)."""
+        p, u = self.p, self.u
+        compression = z - u.hub_z
+        spring = -1 if p.spring is None else p.spring.segment(compression)
+        damper = -1 if self.damping is not None else p.damper.segment(w - u.hub_vz)
+        d = p.stops.penetration(compression)
+        return spring, damper, (d > 0.0) - (d < 0.0)
+
+    def _in_contact(self, z: float) -> bool:
+        return wheel_load(self.p, self.u.terrain_z, z) > 0.0
+
+    def _linear_law(self, z: float, piece: tuple[int, int, int], in_contact: bool) -> tuple[float, float, float]:
+        """(k, c, f) of m z'' + c z' + k z = f, the motion's law in ``piece`` and contact mode, the stop linearised at z."""
+        p, u = self.p, self.u
+        spring, damper, stop = piece
+        compression = z - u.hub_z
+        f = -p.sprung_load - self.m * self.g_z
+        if in_contact:
+            k = p.radial_stiffness
+            f += p.static_wheel_load + p.radial_stiffness * u.terrain_z
+        else:
+            k = 0.0
+        if spring < 0:
+            slope, at_zero = p.suspension_stiffness, 0.0
+        else:
+            slope, at_zero = p.spring.line(spring)
+        k += slope
+        f -= at_zero - slope * u.hub_z  # spring(x) = at_zero + slope (z - hub_z)
+        if damper < 0:
+            c, at_rest = self.damping, 0.0
+        else:
+            c, at_rest = p.damper.line(damper)
+        f -= at_rest - c * u.hub_vz
+        if stop:
+            stop_slope = p.stops.slope(compression)
+            k += stop_slope
+            f -= p.stops.force(compression) - stop_slope * z
+        return k, c, f
+
+    def _linear_step(self, z: float, w: float, dt: float, piece: tuple[int, int, int], in_contact: bool) -> tuple[float, float]:
+        k, c, f = self._linear_law(z, piece, in_contact)
+        m = self.m
+        if k > 0.0:
+            return _linear_oscillator_step(z, w, k, c, m, f, dt)
+        if c > 0.0:  # no spring: the damper relaxes w to f / c
+            w_end = f / c
+            decay = math.exp(-c * dt / m)
+            return z + w_end * dt + (w - w_end) * m / c * (1.0 - decay), w_end + (w - w_end) * decay
+        acc = f / m
+        return z + dt * w + 0.5 * dt * dt * acc, w + dt * acc
+
+    def _moded_step(self, z: float, w: float, dt: float, piece: tuple[int, int, int]) -> tuple[float, float]:
+        """A substep in the contact mode consistent with its end, as :class:`_VerticalMotion` takes it."""
+        start_contact = self._in_contact(z)
+        z1, w1 = self._linear_step(z, w, dt, piece, start_contact)
+        if self._in_contact(z1) != start_contact:
+            z_alt, w_alt = self._linear_step(z, w, dt, piece, not start_contact)
+            if self._in_contact(z_alt) != start_contact:
+                return z_alt, w_alt
+        return z1, w1
+
+    def step(self, z0: float, w0: float, h: float) -> tuple[float, float]:
+        """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``)."""
+        z, w, t = z0, w0, 0.0
+        shortest = _CROSSING_RESOLUTION * h
+        while t < h:
+            piece = self._piece(z, w)
+            dt = h - t
+            if piece[2]:
+                k, _, _ = self._linear_law(z, piece, self._in_contact(z))
+                dt = min(dt, _STOP_COURANT * math.sqrt(self.m / k)) if k > 0.0 else dt
+            while True:
+                z1, w1 = self._moded_step(z, w, dt, piece)
+                if dt <= shortest or self._piece(z1, w1) == piece:
+                    break
+                dt *= 0.5
+            z, w = z1, w1
+            t = h if dt >= h - t else t + dt
+        return z, w
+
+
+def vertical_motion(p: WheelUnitParams, u: WheelInputs) -> _VerticalMotion | _ElementMotion:
+    """The unsprung mass's integrator over a step with the inputs ``u`` held: exact for linear elements
+    within the travel, Runge–Kutta substeps otherwise."""
+    return _VerticalMotion(p, u) if p.linear_suspension else _ElementMotion(p, u)
 
 
 def _spin_step(
@@ -251,7 +373,7 @@ def advance(
     atol = rtol * p.v_eps / r
     state = list(x[:3])  # z_u, vz_u, omega
     cache = [patch]  # a steady roll keeps the load, and with it the contact patch, unchanged
-    vertical = _VerticalMotion(p, u)
+    vertical = vertical_motion(p, u)
     sinks_with_slip = p.slip_sinkage != "none" and p.soil_model == "thesis"
 
     def attempt(dt: float):
@@ -387,7 +509,7 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
     rtol = p.spin_tolerance
     state = list(x)  # z_u, vz_u, omega, shear_x, shear_y, sigma
     cache = [patch]
-    vertical = _VerticalMotion(p, u)
+    vertical = vertical_motion(p, u)
 
     def attempt(dt: float):
         z_u, vz_u = state[_Z], state[_VZ]

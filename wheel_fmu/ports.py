@@ -13,6 +13,7 @@ from fmu_common.ports import Port
 from fmu_common.soil_ports import SOIL_FIELDS
 
 from .soil import Soil
+from .suspension import MAX_TABLE_POINTS
 from .unit import FORCE_INPUTS, INPUT_NAMES, OUTPUT_NAMES, SENSITIVITY_NAMES, SLIP_SINKAGES, SOIL_MODELS, WheelUnitParams, wheel_unit_defaults
 from .wong_reece import WongReece
 
@@ -62,6 +63,10 @@ _OUTPUTS = [
     Port("z_unsprung", "output", "m", "Unsprung mass height from static equilibrium"),
     Port("contact_length", "output", "m", "Contact length l = r theta_f (Eq. 3.3)", depends_on=_LOAD_DEPS),
     Port("vz_unsprung", "output", "m/s", "Unsprung mass vertical velocity, up positive"),
+    Port("compression", "output", "m", "Suspension compression z_unsprung - hub_z from the ride height, bound positive (model §14)",
+         depends_on=("hub_z",)),
+    Port("stop_force", "output", "N", "Force of the bump (positive) or rebound (negative) stop, part of Fz (model §14)",
+         depends_on=("hub_z",)),
 ]
 
 # The forces' linear law in the hub velocity over a step, F = F0 + D v_hub, for a chassis that treats the
@@ -92,6 +97,17 @@ _UNIT_PARAMETERS = {
     "spin_tolerance": ("1", "Relative local error allowed on the wheel spin per internal step"),
     "shear_damping_ratio": ("1", "Transient slip only: damping of the shear displacement rates, fraction of critical (model §11)"),
 }
+# model §14's stops: set on a unit only where they differ from the defaults (a third-party unit need not have them)
+_STOP_PARAMETERS = {
+    "bump_travel": ("m", "Compression from the ride height at which the bump stop begins (model §14)"),
+    "rebound_travel": ("m", "Extension from the ride height at which the rebound stop begins (model §14)"),
+    "stop_stiffness": ("N/m2", "Stop force k_stop d^2 on the penetration d into a stop (model §14)"),
+}
+# model §14's tables: (abscissa name, unit, description) of each; <table>_points of them are used (0: linear)
+_TABLES = {
+    "spring": ("deflection", "m", "compression from the ride height", "spring force beyond the static load"),
+    "damper": ("speed", "m/s", "compression rate, bound positive", "damper force, bound positive"),
+}
 _SOIL_PARAMETERS = {name: (unit, desc) for name, (unit, desc, _) in SOIL_FIELDS.items()}
 _WONG_REECE_PARAMETERS = {
     "c1": "Wong-Reece: maximum-stress angle theta_m = (c1 + c2 s) theta_f, constant part (model §10)",
@@ -120,6 +136,16 @@ _PARAMETERS = [
     Port("grouser_height", "parameter", "m", "Grouser height h; the traction acts at the grouser tips (model §12; 0: a smooth rim)",
          0.0, variability="fixed"),
     Port("grouser_count", "parameter", "1", "Number of grousers on the rim (0 with a smooth rim)", 0, variability="fixed", type="Integer"),
+    *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name)), variability="fixed")
+      for name, (unit, desc) in _STOP_PARAMETERS.items()),
+    *(port for table, (abscissa, unit, x_desc, f_desc) in _TABLES.items() for port in (
+        Port(f"{table}_points", "parameter", "1", f"Points of the {table}'s table in use, 0: linear (the {table} coefficient;"
+             f" {MAX_TABLE_POINTS} at most; model §14)", 0, variability="fixed", type="Integer"),
+        *(Port(f"{table}.{abscissa}[{k}]", "parameter", unit, f"{table.capitalize()} table, point {k}: {x_desc}", 0.0, variability="fixed")
+          for k in range(1, MAX_TABLE_POINTS + 1)),
+        *(Port(f"{table}.force[{k}]", "parameter", "N", f"{table.capitalize()} table, point {k}: {f_desc}", 0.0, variability="fixed")
+          for k in range(1, MAX_TABLE_POINTS + 1)),
+    )),
     Port("spin_locked", "parameter", "1", "1: the wheel is held still (a seized motor or gear): its spin stays 0 whatever the"
          " torque, and the ground skids it; 0: it turns (tunable: a failure sets it during a run)", 0, type="Integer"),
 ]
@@ -128,7 +154,8 @@ PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *LAW_OUTPUTS, *_P
 
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
 assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip", "soil_model", "wong_reece",
-                                                                        "slip_sinkage", "grouser_height", "grouser_count", "spin_locked"}
+                                                                        "slip_sinkage", "grouser_height", "grouser_count", "spin_locked",
+                                                                        "spring_table", "damper_table", *_STOP_PARAMETERS}
 assert set(_WONG_REECE_PARAMETERS) == {f.name for f in fields(WongReece)}
 assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
 assert all(getattr(Soil(), name) == start for name, (_, _, start) in SOIL_FIELDS.items())
@@ -147,7 +174,23 @@ def parameter_values(p: WheelUnitParams) -> dict[str, float]:
         values["slip_sinkage"] = SLIP_SINKAGES.index(p.slip_sinkage)
     if p.grouser_height > 0.0:
         values.update(grouser_height=p.grouser_height, grouser_count=p.grouser_count)
+    values.update({name: float(getattr(p, name)) for name in _STOP_PARAMETERS if getattr(p, name) != getattr(_DEFAULTS, name)})
+    for table, (abscissa, _, _, _) in _TABLES.items():
+        points = getattr(p, f"{table}_table")
+        if points:
+            values[f"{table}_points"] = len(points)
+            for k, (x, f) in enumerate(points, start=1):
+                values[f"{table}.{abscissa}[{k}]"] = float(x)
+                values[f"{table}.force[{k}]"] = float(f)
     return values
+
+
+def _table_from_values(values: dict[str, float], table: str) -> tuple[tuple[float, float], ...]:
+    abscissa = _TABLES[table][0]
+    count = int(values[f"{table}_points"])
+    if not 0 <= count <= MAX_TABLE_POINTS:
+        raise ValueError(f"{table}_points: expected 0 (linear) to {MAX_TABLE_POINTS}, got {count}")
+    return tuple((values[f"{table}.{abscissa}[{k}]"], values[f"{table}.force[{k}]"]) for k in range(1, count + 1))
 
 
 def params_from_values(values: dict[str, float]) -> WheelUnitParams:
@@ -156,7 +199,9 @@ def params_from_values(values: dict[str, float]) -> WheelUnitParams:
     return WheelUnitParams(soil=soil, transient_slip=bool(values["transient_slip"]), soil_model=SOIL_MODELS[int(values["soil_model"])],
                            wong_reece=wong_reece, slip_sinkage=SLIP_SINKAGES[int(values["slip_sinkage"])],
                            grouser_height=values["grouser_height"], grouser_count=int(values["grouser_count"]),
-                           spin_locked=bool(values["spin_locked"]), **{name: values[name] for name in _UNIT_PARAMETERS})
+                           spin_locked=bool(values["spin_locked"]), spring_table=_table_from_values(values, "spring"),
+                           damper_table=_table_from_values(values, "damper"),
+                           **{name: values[name] for name in (*_UNIT_PARAMETERS, *_STOP_PARAMETERS)})
 
 
 def ground_soil(values: dict[str, float]) -> Soil:

@@ -13,15 +13,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import NamedTuple
 
 from .soil import (
     Soil,
     sinkage,
 )
+from .suspension import ForceTable, Stops
 from .wong_reece import WongReece
 
 SOIL_MODELS = ("thesis", "wong_reece")
+DEFAULT_TRAVEL = 0.3  # [m] each way from the ride height: no shipped scenario reaches it (model §14)
+DEFAULT_STOP_STIFFNESS = 1e7  # [N/m^2]: 4 kN, about four static wheel loads, 2 cm into a stop
 SLIP_SINKAGES = ("none", "ding")
 
 
@@ -43,6 +47,10 @@ class WheelUnitParams:
     ``grouser_count`` give the rim's grousers, which shear the soil at their tips (model §12).
     Both with the steady slip model. ``spin_locked``: the wheel is held still (a seized motor
     or gear, model §13): its spin stays 0 whatever the torque, and the ground skids it.
+    The suspension's elements (model §14, :mod:`.suspension`): ``spring_table`` and ``damper_table``
+    ((compression [m], force [N]) and (compression rate [m/s], force [N]) pairs; empty: the linear
+    k_s, c_s), the stops at ``bump_travel`` and ``rebound_travel`` [m] from the ride height with
+    ``stop_stiffness`` [N/m^2].
     """
 
     unsprung_mass: float = 100.0
@@ -66,6 +74,11 @@ class WheelUnitParams:
     grouser_height: float = 0.0
     grouser_count: int = 0
     spin_locked: bool = False
+    spring_table: tuple[tuple[float, float], ...] = ()
+    damper_table: tuple[tuple[float, float], ...] = ()
+    bump_travel: float = DEFAULT_TRAVEL
+    rebound_travel: float = DEFAULT_TRAVEL
+    stop_stiffness: float = DEFAULT_STOP_STIFFNESS
 
     def __post_init__(self) -> None:
         if self.soil_model not in SOIL_MODELS:
@@ -79,6 +92,32 @@ class WheelUnitParams:
                              f"and count {self.grouser_count}")
         if self.transient_slip and (self.slip_sinkage != "none" or self.grouser_height > 0.0):
             raise ValueError("slip sinkage and grousers (model §12) run with the steady slip model only")
+        for name in ("spring_table", "damper_table"):
+            try:
+                getattr(self, name.replace("_table", ""))
+            except ValueError as exc:
+                raise ValueError(f"{name}: {exc}") from None
+        self.stops  # noqa: B018 (checks the travel and the stiffness)
+
+    @cached_property
+    def spring(self) -> ForceTable | None:
+        """The spring's table (None: linear, k_s)."""
+        return ForceTable.of(self.spring_table) if self.spring_table else None
+
+    @cached_property
+    def damper(self) -> ForceTable | None:
+        """The damper's table (None: linear, c_s)."""
+        return ForceTable.of(self.damper_table) if self.damper_table else None
+
+    @cached_property
+    def stops(self) -> Stops:
+        return Stops(self.bump_travel, self.rebound_travel, self.stop_stiffness)
+
+    @property
+    def linear_suspension(self) -> bool:
+        """Spring and damper both linear (the stops aside): the unsprung mass moves exactly as a linear oscillator
+        within the travel."""
+        return not self.spring_table and not self.damper_table
 
     @property
     def contact_soil(self) -> Soil:
@@ -97,6 +136,12 @@ class WheelUnitParams:
     def static_wheel_load(self) -> float:
         """W_0 = m_s g / N + m_u g [N] (Eq. 2.43 at rest)."""
         return self.sprung_load + self.unsprung_mass * self.gravity
+
+
+def has_suspension_elements(p: WheelUnitParams) -> bool:
+    """Whether the unit's suspension differs from the linear one with the default stops (model §14)."""
+    return (not p.linear_suspension
+            or (p.bump_travel, p.rebound_travel, p.stop_stiffness) != (DEFAULT_TRAVEL, DEFAULT_TRAVEL, DEFAULT_STOP_STIFFNESS))
 
 
 class WheelState(NamedTuple):
@@ -165,6 +210,8 @@ class WheelOutputs(NamedTuple):
     z_unsprung: float  # [m]
     contact_length: float  # [m]
     vz_unsprung: float  # [m/s]
+    compression: float  # z_u - hub_z, bound positive [m] (model §14)
+    stop_force: float  # the stops' part of Fz [N]
 
 
 OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields

@@ -22,6 +22,7 @@ from driver_fmu.traction import DEFAULT_GAIN, DEFAULT_RATE, DEFAULT_SLIP_TARGET
 from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
 from suspension_fmu.laws import LAWS
+from wheel_fmu.suspension import MAX_TABLE_POINTS, MIN_TABLE_POINTS, ForceTable
 from wheel_fmu.unit import SLIP_SINKAGES, SOIL_MODELS
 
 from ..cosim import AdaptiveSteps
@@ -46,7 +47,8 @@ KMH = 1.0 / 3.6
 _CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "x_front", "x_rear",
                  "half_track_left", "half_track_right", "roll_arm", "pitch_arm", "gravity"}
 _WHEEL_KEYS = {"natural_frequency", "damping_ratio", "wheel_radius", "wheel_width", "spin_inertia", "suspension_stiffness",
-               "suspension_damping", "radial_stiffness", "sprung_load", "v_eps", "max_substep", "spin_tolerance", "grouser_height"}
+               "suspension_damping", "radial_stiffness", "sprung_load", "v_eps", "max_substep", "spin_tolerance", "grouser_height",
+               "stop_stiffness"}
 _SOIL_KEYS = {"n", "k_c", "k_phi", "cohesion", "friction_angle", "friction_angle_deg", "unit_weight", "shear_modulus", "K_c", "K_gamma", "n1"}
 _SIGNED = {"roll_arm", "pitch_arm"}
 _POSITIVE = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "wheel_radius", "wheel_width",
@@ -203,6 +205,7 @@ def _wheel_overrides(table: Table) -> dict[str, float | bool | str]:
     if grouser_count is not None and grouser_count < 0:
         raise table.error("grouser_count", f"expected a count >= 0, got {grouser_count}")
     wong_reece = {key: table.number(key, minimum=0.0) for key in WONG_REECE_KEYS if table.has(key)}
+    elements = _suspension_elements(table)
     if "wong_reece_rebound" in wong_reece and wong_reece["wong_reece_rebound"] > 1.0:
         raise table.error("wong_reece_rebound", f"expected a rebound ratio within [0, 1], got {wong_reece['wong_reece_rebound']}")
     values: dict[str, float | bool | str] = dict(_overrides(table, _WHEEL_KEYS))
@@ -214,7 +217,34 @@ def _wheel_overrides(table: Table) -> dict[str, float | bool | str]:
         values["slip_sinkage"] = slip_sinkage
     if grouser_count is not None:
         values["grouser_count"] = grouser_count
-    return {**values, **wong_reece}
+    return {**values, **wong_reece, **elements}
+
+
+_ELEMENT_TABLES = {"spring_table": "a [compression m, force N] pair", "damper_table": "a [compression rate m/s, force N] pair"}
+
+
+def _suspension_elements(table: Table) -> dict[str, Any]:
+    """``spring_table``, ``damper_table`` and ``travel`` (one number both ways, or [bump, rebound]) of a wheel
+    table (model §14), checked as the wheel unit checks them."""
+    values: dict[str, Any] = {}
+    for key, what in _ELEMENT_TABLES.items():
+        if table.has(key):
+            points = tuple(table.vectors(key, 2, what, count=(MIN_TABLE_POINTS, MAX_TABLE_POINTS)))
+            try:
+                ForceTable.of(points)
+            except ValueError as exc:
+                raise table.error(key, str(exc)) from None
+            values[key] = points
+    if table.has("travel"):
+        raw = table.raw("travel")
+        if isinstance(raw, list):
+            bump, rebound = table.pair("travel")
+        else:
+            bump = rebound = table.number("travel")
+        if not (bump > 0.0 and rebound > 0.0):
+            raise table.error("travel", f"expected a travel > 0 m (one number, or [bump, rebound]), got {raw!r}")
+        values.update(bump_travel=bump, rebound_travel=rebound)
+    return values
 
 
 def _overrides(table: Table, allowed: set[str]) -> dict[str, float]:

@@ -53,6 +53,7 @@ from driver_fmu.schedule import PathProgram, decode_schedules, encode_schedules,
 from drivetrain_fmu.ports import DEMANDS
 from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
+from wheel_fmu.types import has_suspension_elements
 
 from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signal, System, Unit
 from ..fmi import FmuError, FmuFile, Variable
@@ -82,6 +83,7 @@ DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
 TRACTION_SIGNALS = ("slip", "omega")  # what the driver's traction control reads of each wheel
+ELEMENT_OUTPUTS = ("compression", "stop_force")  # a wheel's outputs of model §14, recorded where its elements are set
 MOTOR_TO_BATTERY = ("power", *(f"demand.{d}" for d in DEMANDS))  # what the battery reads of each motor
 
 # Limits no rover state reaches; past them the run has diverged.
@@ -202,7 +204,8 @@ class PortNeeds:
     ``holds``: it closes a loop on the torque (a speed or yaw-rate hold, the traction control);
     ``traction``: its traction control reads the wheels' slip; ``path``: it follows a path;
     ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations
-    are recorded; ``motored``: the wheels a motor drives."""
+    are recorded; ``motored``: the wheels a motor drives; ``elements``: some wheel's suspension has
+    elements beyond the linear default (model §14), whose travel and stop outputs are then recorded."""
 
     n_wheels: int
     diagnostics: bool = True
@@ -215,12 +218,13 @@ class PortNeeds:
     suspension: bool = False
     seats: int = MAX_SEATS
     motored: tuple[int, ...] = ()
+    elements: bool = False
 
     @classmethod
     def of(cls, spec: SystemSpec, inputs: DriveInputs, *, diagnostics: bool) -> PortNeeds:
         return cls(spec.n_wheels, diagnostics, spec.terrain is not None, spec.soil_map, inputs.closed_loop,
                    inputs.closes_torque, inputs.traction is not None, inputs.path is not None, spec.suspension is not None, len(spec.seats),
-                   tuple(spec.motored()))
+                   tuple(spec.motored()), any(has_suspension_elements(w) for w in spec.rover.wheels))
 
     def wanted(self, name: str) -> list[tuple[str, str, bool]]:
         """(contract port, causality, required) of unit ``name``."""
@@ -275,7 +279,8 @@ class PortNeeds:
         wanted += [(p, "output", False) for p in LAW_INPUTS]
         if diagnostics:
             wanted += [(p.name, "output", False) for p in contract.values()
-                       if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS and p.name not in LAW_INPUTS]
+                       if p.causality == "output" and p.name not in REQUIRED_WHEEL_OUTPUTS and p.name not in LAW_INPUTS
+                       and (self.elements or p.name not in ELEMENT_OUTPUTS)]
         return wanted
 
 
