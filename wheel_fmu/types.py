@@ -215,6 +215,7 @@ class WheelOutputs(NamedTuple):
 
 
 OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields
+ELEMENT_OUTPUTS: tuple[str, ...] = ("compression", "stop_force")  # model §14's, recorded where a unit's elements are set
 INPUT_NAMES: tuple[str, ...] = WheelInputs._fields
 FORCE_INPUTS: tuple[str, ...] = ("hub_vx", "hub_vy", "steer", "terrain_z")  # the inputs Fx and Fy depend on, besides the state
 

@@ -20,6 +20,7 @@ from .forces import (  # noqa: F401
     outputs,
     static_operating_point,
     suspension_force,
+    suspension_travel,
     to_body_frame,
     to_wheel_frame,
     wheel_contact,
@@ -40,6 +41,7 @@ from .sensitivity import (  # noqa: F401
     outputs_and_sensitivity,
 )
 from .types import (  # noqa: F401
+    ELEMENT_OUTPUTS,
     FORCE_INPUTS,
     INPUT_NAMES,
     OUTPUT_NAMES,
@@ -49,6 +51,7 @@ from .types import (  # noqa: F401
     WheelOutputs,
     WheelState,
     WheelUnitParams,
+    has_suspension_elements,
     initial_state,
     linearised_soil_stiffness,
     normal_gravity,
@@ -58,6 +61,7 @@ from .types import (  # noqa: F401
 )
 
 __all__ = [
+    "ELEMENT_OUTPUTS",
     "FORCE_INPUTS",
     "HubSensitivity",
     "INPUT_NAMES",
@@ -79,6 +83,7 @@ __all__ = [
     "gross_and_derivative",
     "hub_acceleration",
     "hub_sensitivity",
+    "has_suspension_elements",
     "hub_velocity_path",
     "initial_state",
     "linearised_soil_stiffness",
@@ -90,6 +95,7 @@ __all__ = [
     "static_operating_point",
     "suspension_damping",
     "suspension_force",
+    "suspension_travel",
     "to_body_frame",
     "to_wheel_frame",
     "wheel_contact",

@@ -28,7 +28,10 @@ class KeyFigures:
     turning radius [m]: the radius of the least-squares circle through the CoG path where
     the rover turned at its most frequent |yaw rate| (within 10 %; turning samples only,
     those above a tenth of the peak): the steady part of a turn, whatever straights,
-    entries and overshoots come before and after.
+    entries and overshoots come before and after. Where the wheels' suspension elements are
+    recorded (model §14): the stop contacts (each time a wheel enters a stop, in all), the peak
+    |stop force| [N], the largest compression and extension per wheel [m] (the travel used) and
+    the peak |jerk| d(a_z)/dt at the seats [m/s^3] (differences between samples).
 
     A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
     """
@@ -59,6 +62,10 @@ class KeyFigures:
         self._torque = [index[f"wheel{i}.torque"] for i in wheels if f"wheel{i}.torque" in index]
         self._slip_angle = [index[f"wheel{i}.slip_angle"] for i in wheels if f"wheel{i}.slip_angle" in index]
         self._motors = [i for i in wheels if f"motor{i}.power" in index]
+        self._travel = [(i, index[f"wheel{i}.compression"], index[f"wheel{i}.stop_force"]) for i in wheels
+                        if f"wheel{i}.compression" in index and f"wheel{i}.stop_force" in index]
+        self._seat_az = [index[name] for name in names if name.startswith("chassis.seat") and name.endswith(".az")]
+        self._stop_contacts = 0
 
     def add(self, t: float, row: np.ndarray) -> None:
         self._times.append(t)
@@ -93,6 +100,8 @@ class KeyFigures:
                 self._peak(f"torque{i}", float(value))
         if self._motors:
             self._peak("motor_power", float(np.abs(rows[:, [ix[f"motor{i}.power"] for i in self._motors]]).max()))
+        if self._travel:
+            self._fold_travel(t, rows)
         if "driver.cross_track_error" in ix:
             error = rows[:, ix["driver.cross_track_error"]]
             self._cross_track_squares += float(np.sum(error[fresh] ** 2))
@@ -118,6 +127,20 @@ class KeyFigures:
         self._last = (float(t[-1]), rows[-1].copy())
         self._rows.clear()
         self._times.clear()
+
+    def _fold_travel(self, t: np.ndarray, rows: np.ndarray) -> None:
+        """Stop contacts, stop forces, travel used and the seats' jerk of a block (its first row the previous block's last)."""
+        in_stop = rows[:, [stop for _, _, stop in self._travel]] != 0.0
+        self._stop_contacts += int(np.sum(in_stop[1:] & ~in_stop[:-1]))
+        if self._last is None:
+            self._stop_contacts += int(np.sum(in_stop[0]))
+        self._peak("stop_force", float(np.abs(rows[:, [stop for _, _, stop in self._travel]]).max()))
+        for i, compression, _ in self._travel:
+            self._peak(f"bump_used{i}", float(rows[:, compression].max()))
+            self._peak(f"rebound_used{i}", float(-rows[:, compression].min()))
+        if self._seat_az and len(t) > 1:
+            jerk = np.diff(rows[:, self._seat_az], axis=0) / np.diff(t)[:, None]
+            self._peak("seat_jerk", float(np.abs(jerk).max()))
 
     def _peak(self, name: str, value: float) -> None:
         self._peaks[name] = max(self._peaks.get(name, value), value)
@@ -188,6 +211,12 @@ class KeyFigures:
                 figures["energy_per_metre"] = self._energy / self._distance
         if "battery.battery_energy" in ix:
             figures.update(self._drivetrain(last))
+        if self._travel:
+            figures.update(stop_contacts=float(self._stop_contacts), peak_stop_force=peaks["stop_force"])
+            if "seat_jerk" in peaks:
+                figures["peak_seat_jerk"] = peaks["seat_jerk"]
+            figures.update({f"bump_used_wheel{i}": peaks[f"bump_used{i}"] for i, _, _ in self._travel})
+            figures.update({f"rebound_used_wheel{i}": peaks[f"rebound_used{i}"] for i, _, _ in self._travel})
         return figures
 
     def _drivetrain(self, last: np.ndarray) -> dict[str, float]:
@@ -223,16 +252,18 @@ FIGURE_NAMES = ("duration", "distance_travelled", "final_X", "final_Y", "final_h
                 # drivetrain (model §13)
                 "battery_energy", "drive_energy", "loss_energy", "hotel_energy", "regen_energy", "brake_energy", "battery_loss_energy",
                 "final_soc", "energy_per_km", "range_left_km", "peak_motor_power", "time_at_torque_limit", "time_above_base_speed",
+                # suspension elements (model §14)
+                "stop_contacts", "peak_stop_force", "peak_seat_jerk",
                 # ride (orchestrator.rover.ride)
                 "peak_pitch_rate_deg_s", "peak_roll_rate_deg_s", "wheel_load_variation_max", "wheel_load_variation_mean",
                 "ride_awz_max", "ride_av_max", "ride_vdvz_max")
-PER_WHEEL_FIGURES = ("peak_torque_wheel", "motor_energy_wheel")
+PER_WHEEL_FIGURES = ("peak_torque_wheel", "motor_energy_wheel", "bump_used_wheel", "rebound_used_wheel")
 PER_SEAT_FIGURES = ("awx", "awy", "awz", "av", "vdvx", "vdvy", "vdvz")  # seat<k>_<figure>
 
 
 # How a person reads each key figure: its group on the report page, its label, the unit it is shown in and the
 # factor from the SI value of summary.json to that unit. Per-wheel and per-seat figures take their stem's row.
-GROUPS = ("Motion", "Loads and soil", "Energy", "Ride")
+GROUPS = ("Motion", "Loads and soil", "Suspension", "Energy", "Ride")
 PRESENTATION: dict[str, tuple[str, str, str, float]] = {
     "duration": ("Motion", "duration", "s", 1.0),
     "distance_travelled": ("Motion", "distance travelled", "m", 1.0),
@@ -253,6 +284,11 @@ PRESENTATION: dict[str, tuple[str, str, str, float]] = {
     "mean_slip_angle_deg": ("Loads and soil", "mean |slip angle|", "deg", 1.0),
     "wheel_load_variation_max": ("Loads and soil", "wheel-load variation std(W)/W0, largest", "-", 1.0),
     "wheel_load_variation_mean": ("Loads and soil", "wheel-load variation std(W)/W0, mean", "-", 1.0),
+    "stop_contacts": ("Suspension", "stop contacts, all wheels", "-", 1.0),
+    "peak_stop_force": ("Suspension", "peak stop force", "N", 1.0),
+    "peak_seat_jerk": ("Suspension", "peak vertical jerk at a seat", "m/s³", 1.0),
+    "bump_used_wheel": ("Suspension", "bump travel used, wheel", "mm", 1e3),
+    "rebound_used_wheel": ("Suspension", "rebound travel used, wheel", "mm", 1e3),
     "peak_motor_torque": ("Energy", "peak motor torque", "N m", 1.0),
     "peak_torque_wheel": ("Energy", "peak torque, wheel", "N m", 1.0),
     "final_drive_torque": ("Energy", "drive torque at the end, all wheels", "N m", 1.0),

@@ -370,8 +370,10 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
     rover = model.rover
     names = [f"chassis.{v}" for v in CHASSIS_OUTPUTS]
     names += [f"chassis.seat{k}.{a}" for k in range(1, len(model.seats) + 1) for a in ("ax", "ay", "az")]
+    elements = any(wheel.has_suspension_elements(p) for p in rover.wheels)  # as the co-simulation records them
+    kept = [j for j, v in enumerate(wheel.OUTPUT_NAMES) if elements or v not in wheel.ELEMENT_OUTPUTS]
     for i in range(1, rover.n_wheels + 1):
-        names += [f"wheel{i}.{v}" for v in wheel.OUTPUT_NAMES]
+        names += [f"wheel{i}.{wheel.OUTPUT_NAMES[j]}" for j in kept]
         names += [f"wheel{i}.{v}" for v in ("torque", "steer")] + ([f"wheel{i}.damping"] if model.suspension is not None else [])
         if model.terrain is not None:
             names += [f"wheel{i}.terrain_z", f"wheel{i}.rim_height"]
@@ -395,7 +397,7 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
         for seat in model.seats:
             row += chassis.point_acceleration(body, cs, seat)
         for i, (_params, _ws, u, out) in enumerate(units):
-            row += [*out, u.torque, u.steer] + ([u.damping] if model.suspension is not None else [])
+            row += [out[j] for j in kept] + [u.torque, u.steer] + ([u.damping] if model.suspension is not None else [])
             if g is not None:
                 row += [g.terrain_z[i], g.rim_height[i]]
         if g is not None:

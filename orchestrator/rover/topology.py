@@ -53,7 +53,7 @@ from driver_fmu.schedule import PathProgram, decode_schedules, encode_schedules,
 from drivetrain_fmu.ports import DEMANDS
 from fmu_common.soil_ports import SOIL_FIELDS
 from terrain_fmu.ports import POSE
-from wheel_fmu.types import has_suspension_elements
+from wheel_fmu.types import ELEMENT_OUTPUTS, has_suspension_elements
 
 from ..cosim import Bound, ConfigurationError, Connection, ParameterEvent, Signal, System, Unit
 from ..fmi import FmuError, FmuFile, Variable
@@ -83,7 +83,6 @@ DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
 TRACTION_SIGNALS = ("slip", "omega")  # what the driver's traction control reads of each wheel
-ELEMENT_OUTPUTS = ("compression", "stop_force")  # a wheel's outputs of model §14, recorded where its elements are set
 MOTOR_TO_BATTERY = ("power", *(f"demand.{d}" for d in DEMANDS))  # what the battery reads of each motor
 
 # Limits no rover state reaches; past them the run has diverged.
