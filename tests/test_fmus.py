@@ -46,7 +46,8 @@ def test_model_description_quality(fmu_dir, name):
         else:
             assert "start" in typed.attrib
     dimensionless = {"slip", "spin_tolerance", "shear_damping_ratio", "n_wheels", "schedule", "wong_reece.c1", "wong_reece.c2",
-                     "wong_reece.rebound", "traction_control", "slip_target", "traction_control_gain"}
+                     "wong_reece.rebound", "traction_control", "slip_target", "traction_control_gain",
+                         "actuator_efficiency", "sky_damping_ratio", "damper_relief", "levelling_gain"}
     # soil.n, soil.n1, ground.K_c, wheel3.ground.K_gamma, ..., the driver's wheel<i>.slip and its table's shares, counts and codes
     ratios = (".n", ".n1", ".K_c", ".K_gamma", ".slip", ".hold_share", "_interpolation", "table.points", "table.speed_hold", "table.speed_along_wheels")
     assert all(sv[0].get("unit") for sv in variables

@@ -164,8 +164,8 @@ class WheelSuspension(PortSlave):
         if self._out is None and _FZ_AND_LAW.issuperset(places):
             # what a master reads every step: the suspension force and the law, no traction
             head = [0.0] * _N_OUTPUTS
-            z_u, vz_u = self._current_state()[:2]
-            head[_FZ] = suspension_force(self.params, WheelInputs(*self._inputs), z_u, vz_u)
+            x = self._current_state()
+            head[_FZ] = suspension_force(self.params, WheelInputs(*self._inputs), x.z_unsprung, x.vz_unsprung, x.actuator_force)
             return (*head, *law)
         return (*self._outputs(), *law)
 

@@ -29,9 +29,10 @@ from .types import WheelInputs, WheelOutputs, WheelState, WheelUnitParams, norma
 from .wong_reece import ContactTable
 
 
-def suspension_force(p: WheelUnitParams, u: WheelInputs, z_u: float, vz_u: float) -> float:
+def suspension_force(p: WheelUnitParams, u: WheelInputs, z_u: float, vz_u: float, actuator: float = 0.0) -> float:
     """Total suspension force on the chassis, up positive [N] (model §3, §14): the static load, the spring
-    and the damper (linear or from their tables; a damping command replaces the damper), and the stops."""
+    and the damper (linear or from their tables; a damping command replaces the damper), the stops, and
+    the ``actuator``'s force [N]."""
     compression = z_u - u.hub_z
     if p.linear_suspension:
         force = p.sprung_load + p.suspension_stiffness * compression + suspension_damping(p, u) * (vz_u - u.hub_vz)
@@ -41,7 +42,9 @@ def suspension_force(p: WheelUnitParams, u: WheelInputs, z_u: float, vz_u: float
         damper = suspension_damping(p, u) * rate if p.damper is None or u.damping is not None else p.damper.value(rate)
         force = p.sprung_load + spring + damper
     stop = p.stops.force(compression)
-    return force + stop if stop else force
+    if stop:
+        force += stop
+    return force + actuator if actuator else force
 
 
 def wheel_load(p: WheelUnitParams, terrain_z: float, z_u: float) -> float:
@@ -175,7 +178,7 @@ def _wong_reece_outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, fz: f
     fx, fy = to_body_frame(fx_w, fy_w, u.steer)
     return WheelOutputs(
         fx, fy, fz, load, patch.sinkage, tr.slip, tr.slip_angle, omega, math.hypot(f_gross, tr.Fy_gross), f_gross, tr.Fy_gross,
-        fx_w, fy_w, resistance, patch.bulldozing_resistance, pull, z_u, patch.contact_length, vz_u, *suspension_travel(p, u, z_u),
+        fx_w, fy_w, resistance, patch.bulldozing_resistance, pull, z_u, patch.contact_length, vz_u, *suspension_outputs(p, u, x),
     )
 
 
@@ -185,8 +188,8 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     ``patch`` may carry a contact computed before; it is used only if its load
     is this state's.
     """
-    z_u, vz_u, omega, shear_x, shear_y, sigma = x
-    fz = suspension_force(p, u, z_u, vz_u)
+    z_u, vz_u, omega, shear_x, shear_y, sigma = x[:6]
+    fz = suspension_force(p, u, z_u, vz_u, x.actuator_force)
     load = wheel_load(p, u.terrain_z, z_u)
     if p.soil_model == "wong_reece":
         return _wong_reece_outputs(p, x, u, fz, load)
@@ -205,32 +208,33 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
     else:
         tr = traction(patch, rim_speed, v_xw, v_yw, p.soil, p.v_eps)
         fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
-    return assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer, suspension_travel(p, u, z_u))
+    return assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer, suspension_outputs(p, u, x))
 
 
-def suspension_travel(p: WheelUnitParams, u: WheelInputs, z_u: float) -> tuple[float, float]:
-    """(compression [m], the stops' force [N]) at the unsprung height ``z_u`` [m] (model §14)."""
-    compression = z_u - u.hub_z
-    return compression, p.stops.force(compression)
+def suspension_outputs(p: WheelUnitParams, u: WheelInputs, x: WheelState) -> tuple[float, float, float, float, float]:
+    """(compression [m], the stops' force [N], the actuator's force [N], power [W] and energy [J]) at ``x`` (model §14)."""
+    compression = x.z_unsprung - u.hub_z
+    power = p.actuator.power(x.actuator_force, u.hub_vz - x.vz_unsprung) if p.actuator.fitted else 0.0
+    return compression, p.stops.force(compression), x.actuator_force, power, x.actuator_energy
 
 
 def assembled_outputs(x: WheelState, fz: float, patch: Contact, tr: Traction, fx_w: float, fy_w: float, steer: float,
-                      travel: tuple[float, float]) -> WheelOutputs:
+                      suspension: tuple[float, ...]) -> WheelOutputs:
     """The outputs from the wheel-frame forces, turned into the body frame by the steering angle, and the
-    suspension's ``travel`` (:func:`suspension_travel`)."""
+    ``suspension``'s (:func:`suspension_outputs`)."""
     rc = patch.compaction_resistance
     rb = patch.bulldozing_resistance
     fx, fy = to_body_frame(fx_w, fy_w, steer)
     return WheelOutputs(
         fx, fy, fz, patch.wheel_load, patch.sinkage, tr.slip, tr.slip_angle, x.omega,
         tr.gross_traction, tr.Fx_gross, tr.Fy_gross, fx_w, fy_w, rc, rb,
-        tr.gross_traction - rc - rb, x.z_unsprung, patch.contact_length, x.vz_unsprung, *travel,
+        tr.gross_traction - rc - rb, x.z_unsprung, patch.contact_length, x.vz_unsprung, *suspension,
     )
 
 
 def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutputs | None = None) -> tuple[float, ...]:
-    """Time derivative of the :func:`state_size` integrated states (model §3, §11):
-    (dz_u/dt, dvz_u/dt, domega/dt[, dj_x/dt, dj_y/dt]).
+    """Time derivative of the integrated states (:func:`~.types.state_fields`, model §3, §11, §14):
+    (dz_u/dt, dvz_u/dt, domega/dt[, dj_x/dt, dj_y/dt, dsigma/dt][, du_a/dt, dE_a/dt]).
 
     Pass ``out = outputs(p, x, u)`` when it is at hand, to skip recomputing it.
     """
@@ -241,11 +245,15 @@ def derivative(p: WheelUnitParams, x: WheelState, u: WheelInputs, out: WheelOutp
         (out.wheel_load - out.Fz) / p.unsprung_mass - normal_gravity(p, u),
         0.0 if p.spin_locked else (u.torque - p.traction_lever * out.Fx_gross) / p.spin_inertia,
     )
-    if not p.transient_slip:
-        return rates
-    v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
-    shear = shear_rates(p.wheel_radius * x.omega, v_xw, v_yw, x.shear_x, x.shear_y, out.contact_length, p.v_eps)
-    return rates + shear + (resistance_direction_rate(x.resistance_direction, v_xw, out.contact_length),)
+    if p.transient_slip:
+        v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
+        shear = shear_rates(p.wheel_radius * x.omega, v_xw, v_yw, x.shear_x, x.shear_y, out.contact_length, p.v_eps)
+        rates += (*shear, resistance_direction_rate(x.resistance_direction, v_xw, out.contact_length))
+    if p.actuator.fitted:
+        actuator = p.actuator
+        target = actuator.target(u.actuator_command)
+        rates += ((target - x.actuator_force) / actuator.lag, out.actuator_power)
+    return rates
 
 
 class StaticPoint(NamedTuple):

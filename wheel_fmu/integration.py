@@ -93,24 +93,26 @@ class _VerticalMotion:
         self.stops = p.stops
         self._elements: _ElementMotion | None = None
 
-    def step(self, z0: float, w0: float, h: float) -> tuple[float, float]:
-        """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``)."""
+    def step(self, z0: float, w0: float, h: float, actuator: float = 0.0) -> tuple[float, float]:
+        """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``), under an ``actuator`` force [N] (its mean over the step)."""
         p, terrain_z = self.p, self.terrain_z
         start_contact = wheel_load(p, terrain_z, z0) > 0.0
-        z1, w1 = self._solve(start_contact, z0, w0, h)
+        z1, w1 = self._solve(start_contact, z0, w0, h, actuator)
         if (wheel_load(p, terrain_z, z1) > 0.0) != start_contact:
-            z_alt, w_alt = self._solve(not start_contact, z0, w0, h)
+            z_alt, w_alt = self._solve(not start_contact, z0, w0, h, actuator)
             if (wheel_load(p, terrain_z, z_alt) > 0.0) != start_contact:
                 z1, w1 = z_alt, w_alt
         stops = self.stops
         if stops.penetration(z1 - self.u.hub_z) or stops.penetration(z0 - self.u.hub_z):
             if self._elements is None:
                 self._elements = _ElementMotion(p, self.u)
-            return self._elements.step(z0, w0, h)
+            return self._elements.step(z0, w0, h, actuator)
         return z1, w1
 
-    def _solve(self, in_contact: bool, z0: float, w0: float, h: float) -> tuple[float, float]:
+    def _solve(self, in_contact: bool, z0: float, w0: float, h: float, actuator: float) -> tuple[float, float]:
         k, f = self.modes[in_contact]
+        if actuator:
+            f -= actuator
         if k <= 0.0:
             # no spring at all: constant acceleration under the damper, explicit in w
             acc = (f - self.c * w0) / self.m
@@ -154,12 +156,13 @@ class _ElementMotion:
     def _in_contact(self, z: float) -> bool:
         return wheel_load(self.p, self.u.terrain_z, z) > 0.0
 
-    def _linear_law(self, z: float, piece: tuple[int, int, int], in_contact: bool) -> tuple[float, float, float]:
-        """(k, c, f) of m z'' + c z' + k z = f, the motion's law in ``piece`` and contact mode, the stop linearised at z."""
+    def _linear_law(self, z: float, piece: tuple[int, int, int], in_contact: bool, actuator: float) -> tuple[float, float, float]:
+        """(k, c, f) of m z'' + c z' + k z = f, the motion's law in ``piece`` and contact mode under an ``actuator``
+        force [N], the stop linearised at z."""
         p, u = self.p, self.u
         spring, damper, stop = piece
         compression = z - u.hub_z
-        f = -p.sprung_load - self.m * self.g_z
+        f = -p.sprung_load - self.m * self.g_z - actuator
         if in_contact:
             k = p.radial_stiffness
             f += p.static_wheel_load + p.radial_stiffness * u.terrain_z
@@ -182,8 +185,9 @@ class _ElementMotion:
             f -= p.stops.force(compression) - stop_slope * z
         return k, c, f
 
-    def _linear_step(self, z: float, w: float, dt: float, piece: tuple[int, int, int], in_contact: bool) -> tuple[float, float]:
-        k, c, f = self._linear_law(z, piece, in_contact)
+    def _linear_step(self, z: float, w: float, dt: float, piece: tuple[int, int, int], in_contact: bool,
+                     actuator: float) -> tuple[float, float]:
+        k, c, f = self._linear_law(z, piece, in_contact, actuator)
         m = self.m
         if k > 0.0:
             return _linear_oscillator_step(z, w, k, c, m, f, dt)
@@ -194,28 +198,28 @@ class _ElementMotion:
         acc = f / m
         return z + dt * w + 0.5 * dt * dt * acc, w + dt * acc
 
-    def _moded_step(self, z: float, w: float, dt: float, piece: tuple[int, int, int]) -> tuple[float, float]:
+    def _moded_step(self, z: float, w: float, dt: float, piece: tuple[int, int, int], actuator: float) -> tuple[float, float]:
         """A substep in the contact mode consistent with its end, as :class:`_VerticalMotion` takes it."""
         start_contact = self._in_contact(z)
-        z1, w1 = self._linear_step(z, w, dt, piece, start_contact)
+        z1, w1 = self._linear_step(z, w, dt, piece, start_contact, actuator)
         if self._in_contact(z1) != start_contact:
-            z_alt, w_alt = self._linear_step(z, w, dt, piece, not start_contact)
+            z_alt, w_alt = self._linear_step(z, w, dt, piece, not start_contact, actuator)
             if self._in_contact(z_alt) != start_contact:
                 return z_alt, w_alt
         return z1, w1
 
-    def step(self, z0: float, w0: float, h: float) -> tuple[float, float]:
-        """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``)."""
+    def step(self, z0: float, w0: float, h: float, actuator: float = 0.0) -> tuple[float, float]:
+        """(z_u, vz_u) after ``h`` [s] from (``z0``, ``w0``), under an ``actuator`` force [N] (its mean over the step)."""
         z, w, t = z0, w0, 0.0
         shortest = _CROSSING_RESOLUTION * h
         while t < h:
             piece = self._piece(z, w)
             dt = h - t
             if piece[2]:
-                k, _, _ = self._linear_law(z, piece, self._in_contact(z))
+                k, _, _ = self._linear_law(z, piece, self._in_contact(z), actuator)
                 dt = min(dt, _STOP_COURANT * math.sqrt(self.m / k)) if k > 0.0 else dt
             while True:
-                z1, w1 = self._moded_step(z, w, dt, piece)
+                z1, w1 = self._moded_step(z, w, dt, piece, actuator)
                 if dt <= shortest or self._piece(z1, w1) == piece:
                     break
                 dt *= 0.5
@@ -374,13 +378,14 @@ def advance(
     state = list(x[:3])  # z_u, vz_u, omega
     cache = [patch]  # a steady roll keeps the load, and with it the contact patch, unchanged
     vertical = vertical_motion(p, u)
+    actuator = _ActuatorMotion(p, u, x)
     sinks_with_slip = p.slip_sinkage != "none" and p.soil_model == "thesis"
 
     def attempt(dt: float):
         z_u, vz_u, omega = state
         gdt = _GAMMA * dt
-        z_g, _ = vertical.step(z_u, vz_u, gdt)
-        z_1, vz_1 = vertical.step(z_u, vz_u, dt)
+        z_g, _ = vertical.step(z_u, vz_u, gdt, actuator.mean(gdt))
+        z_1, vz_1 = vertical.step(z_u, vz_u, dt, actuator.mean(dt))
         load_g = wheel_load(p, u.terrain_z, z_g)
         load_1 = wheel_load(p, u.terrain_z, z_1)
         # with slip sinkage the contact takes the slip at the substep's start (model §12)
@@ -409,13 +414,45 @@ def advance(
             ratio = min(ratio, abs(omega_1 - omega_be) / scale)
 
         def commit() -> None:
+            actuator.advance(dt, vz_u, vz_1)
             state[:] = (z_1, vz_1, omega_1)
             elapsed[0] += dt
 
         return ratio, commit
 
     hint = _substeps(h, substep, p.max_substep, attempt)
-    return StepResult(WheelState(*state), hint, cache[0])
+    return StepResult(WheelState(*state, 0.0, 0.0, 0.0, *actuator.state), hint, cache[0])
+
+
+class _ActuatorMotion:
+    """The actuator's force and energy over the substeps of a step with its command held (model §14):
+    the force exactly (the lag's exponential), the energy by trapezoids per substep."""
+
+    __slots__ = ("actuator", "command", "hub_vz", "force", "energy")
+
+    def __init__(self, p: WheelUnitParams, u: WheelInputs, x: WheelState) -> None:
+        self.actuator = p.actuator if p.actuator.fitted else None
+        self.command = u.actuator_command
+        self.hub_vz = u.hub_vz
+        self.force = x.actuator_force
+        self.energy = x.actuator_energy
+
+    def mean(self, dt: float) -> float:
+        """The mean force [N] over the next ``dt`` [s]."""
+        return 0.0 if self.actuator is None else self.actuator.mean(self.force, self.command, dt)
+
+    def advance(self, dt: float, vz_start: float, vz_end: float) -> None:
+        """Over a substep ``dt`` [s] in which the unsprung mass' speed went from ``vz_start`` to ``vz_end`` [m/s]."""
+        actuator = self.actuator
+        if actuator is None:
+            return
+        force = actuator.after(self.force, self.command, dt)
+        self.energy += 0.5 * dt * (actuator.power(self.force, self.hub_vz - vz_start) + actuator.power(force, self.hub_vz - vz_end))
+        self.force = force
+
+    @property
+    def state(self) -> tuple[float, float]:
+        return self.force, self.energy
 
 
 def _substeps(h: float, substep: float, max_substep: float, attempt) -> float:
@@ -507,13 +544,14 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     r, inertia, soil, v_eps = p.wheel_radius, p.spin_inertia, p.soil, p.v_eps
     rtol = p.spin_tolerance
-    state = list(x)  # z_u, vz_u, omega, shear_x, shear_y, sigma
+    state = list(x[:6])  # z_u, vz_u, omega, shear_x, shear_y, sigma
     cache = [patch]
     vertical = vertical_motion(p, u)
+    actuator = _ActuatorMotion(p, u, x)
 
     def attempt(dt: float):
         z_u, vz_u = state[_Z], state[_VZ]
-        z_1, vz_1 = vertical.step(z_u, vz_u, dt)
+        z_1, vz_1 = vertical.step(z_u, vz_u, dt, actuator.mean(dt))
         load_0 = wheel_load(p, u.terrain_z, z_u)
         patch = cache[0]
         if patch is None or patch.wheel_load != load_0:
@@ -533,10 +571,11 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
 
         def commit() -> None:
             sigma_1 = resistance_direction(state[_SIGMA], v_xw, 0.5 * (patch.contact_length + patch_1.contact_length), dt)
+            actuator.advance(dt, vz_u, vz_1)
             state[:] = [z_1, vz_1, *y_1, sigma_1]
             cache[0] = patch_1
 
         return ratio, commit
 
     hint = _substeps(h, substep, p.max_substep, attempt)
-    return StepResult(WheelState(*state), hint, cache[0])
+    return StepResult(WheelState(*state, *actuator.state), hint, cache[0])

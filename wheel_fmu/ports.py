@@ -36,6 +36,8 @@ _INPUTS = [
     Port("damping", "input", "N.s/m",
          "Damper coefficient commanded by a semi-active controller (model §9), clipped at 0; until a master sets it,"
          " the parameter suspension_damping", 5027.0),
+    Port("actuator_command", "input", "N", "Force an active suspension controller commands of the actuator, pushing the body up"
+         " and the wheel down when positive (model §14; 0 until a master sets it; no effect without an actuator)", 0.0),
 ]
 # the soil under the wheel from a terrain unit's soil map, used instead of soil.<name> when soil_from_ground = 1
 GROUND_SOIL_INPUTS = [
@@ -67,6 +69,10 @@ _OUTPUTS = [
          depends_on=("hub_z",)),
     Port("stop_force", "output", "N", "Force of the bump (positive) or rebound (negative) stop, part of Fz (model §14)",
          depends_on=("hub_z",)),
+    Port("actuator_force", "output", "N", "Force of the active actuator, part of Fz (model §14; 0 without one)"),
+    Port("actuator_power", "output", "W", "Power the actuator draws, max(u v_ext, 0) / efficiency + idle power (model §14)",
+         depends_on=("hub_vz",)),
+    Port("actuator_energy", "output", "J", "Energy the actuator has drawn since the start (model §14)"),
 ]
 
 # The forces' linear law in the hub velocity over a step, F = F0 + D v_hub, for a chassis that treats the
@@ -97,11 +103,15 @@ _UNIT_PARAMETERS = {
     "spin_tolerance": ("1", "Relative local error allowed on the wheel spin per internal step"),
     "shear_damping_ratio": ("1", "Transient slip only: damping of the shear displacement rates, fraction of critical (model §11)"),
 }
-# model §14's stops: set on a unit only where they differ from the defaults (a third-party unit need not have them)
-_STOP_PARAMETERS = {
+# model §14's stops and actuator: set on a unit only where they differ from the defaults (a third-party unit need not have them)
+_ELEMENT_PARAMETERS = {
     "bump_travel": ("m", "Compression from the ride height at which the bump stop begins (model §14)"),
     "rebound_travel": ("m", "Extension from the ride height at which the rebound stop begins (model §14)"),
     "stop_stiffness": ("N/m2", "Stop force k_stop d^2 on the penetration d into a stop (model §14)"),
+    "actuator_force_max": ("N", "Active actuator's force limit u_max; 0: no actuator (model §14)"),
+    "actuator_lag": ("s", "Active actuator's first-order lag tau_a, > 0"),
+    "actuator_efficiency": ("1", "Active actuator's efficiency eta_a, in (0, 1]"),
+    "actuator_idle_power": ("W", "Active actuator's idle power P_idle, drawn while it is fitted"),
 }
 # model §14's tables: (abscissa name, unit, description) of each; <table>_points of them are used (0: linear)
 _TABLES = {
@@ -137,7 +147,7 @@ _PARAMETERS = [
          0.0, variability="fixed"),
     Port("grouser_count", "parameter", "1", "Number of grousers on the rim (0 with a smooth rim)", 0, variability="fixed", type="Integer"),
     *(Port(name, "parameter", unit, desc, float(getattr(_DEFAULTS, name)), variability="fixed")
-      for name, (unit, desc) in _STOP_PARAMETERS.items()),
+      for name, (unit, desc) in _ELEMENT_PARAMETERS.items()),
     *(port for table, (abscissa, unit, x_desc, f_desc) in _TABLES.items() for port in (
         Port(f"{table}_points", "parameter", "1", f"Points of the {table}'s table in use, 0: linear (the {table} coefficient;"
              f" {MAX_TABLE_POINTS} at most; model §14)", 0, variability="fixed", type="Integer"),
@@ -155,7 +165,7 @@ PORTS: list[Port] = [*_INPUTS, *GROUND_SOIL_INPUTS, *_OUTPUTS, *LAW_OUTPUTS, *_P
 assert tuple(p.name for p in _INPUTS) == INPUT_NAMES and tuple(p.name for p in _OUTPUTS) == OUTPUT_NAMES
 assert set(_UNIT_PARAMETERS) == {f.name for f in fields(WheelUnitParams)} - {"soil", "transient_slip", "soil_model", "wong_reece",
                                                                         "slip_sinkage", "grouser_height", "grouser_count", "spin_locked",
-                                                                        "spring_table", "damper_table", *_STOP_PARAMETERS}
+                                                                        "spring_table", "damper_table", *_ELEMENT_PARAMETERS}
 assert set(_WONG_REECE_PARAMETERS) == {f.name for f in fields(WongReece)}
 assert set(_SOIL_PARAMETERS) == {f.name for f in fields(Soil)}
 assert all(getattr(Soil(), name) == start for name, (_, _, start) in SOIL_FIELDS.items())
@@ -174,7 +184,7 @@ def parameter_values(p: WheelUnitParams) -> dict[str, float]:
         values["slip_sinkage"] = SLIP_SINKAGES.index(p.slip_sinkage)
     if p.grouser_height > 0.0:
         values.update(grouser_height=p.grouser_height, grouser_count=p.grouser_count)
-    values.update({name: float(getattr(p, name)) for name in _STOP_PARAMETERS if getattr(p, name) != getattr(_DEFAULTS, name)})
+    values.update({name: float(getattr(p, name)) for name in _ELEMENT_PARAMETERS if getattr(p, name) != getattr(_DEFAULTS, name)})
     for table, (abscissa, _, _, _) in _TABLES.items():
         points = getattr(p, f"{table}_table")
         if points:
@@ -201,7 +211,7 @@ def params_from_values(values: dict[str, float]) -> WheelUnitParams:
                            grouser_height=values["grouser_height"], grouser_count=int(values["grouser_count"]),
                            spin_locked=bool(values["spin_locked"]), spring_table=_table_from_values(values, "spring"),
                            damper_table=_table_from_values(values, "damper"),
-                           **{name: values[name] for name in (*_UNIT_PARAMETERS, *_STOP_PARAMETERS)})
+                           **{name: values[name] for name in (*_UNIT_PARAMETERS, *_ELEMENT_PARAMETERS)})
 
 
 def ground_soil(values: dict[str, float]) -> Soil:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .forces import assembled_outputs, net_wheel_forces, outputs, suspension_force, suspension_travel, to_wheel_frame, wheel_contact, wheel_load
+from .forces import assembled_outputs, net_wheel_forces, outputs, suspension_force, suspension_outputs, to_wheel_frame, wheel_contact, wheel_load
 from .soil import (
     Contact,
     Traction,
@@ -63,14 +63,14 @@ def outputs_and_sensitivity(p: WheelUnitParams, x: WheelState, u: WheelInputs, h
             return out, _NO_SENSITIVITY
         return out, _relaxed(p, h, *_difference_partials(p, x, u, patch, out))
     z_u, vz_u, omega = x.z_unsprung, x.vz_unsprung, x.omega
-    fz = suspension_force(p, u, z_u, vz_u)
+    fz = suspension_force(p, u, z_u, vz_u, x.actuator_force)
     load = wheel_load(p, u.terrain_z, z_u)
     if patch is None or patch.wheel_load != load:
         patch = wheel_contact(p, load)
     v_xw, v_yw = to_wheel_frame(u.hub_vx, u.hub_vy, u.steer)
     tr, d = traction_and_partials(patch, p.wheel_radius * omega, v_xw, v_yw, p.soil, p.v_eps)
     fx_w, fy_w = net_wheel_forces(patch, tr.Fx_gross, tr.Fy_gross, tr.slip_angle, v_xw, p.v_eps)
-    out = assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer, suspension_travel(p, u, z_u))
+    out = assembled_outputs(x, fz, patch, tr, fx_w, fy_w, u.steer, suspension_outputs(p, u, x))
     if load <= 0.0:
         return out, _NO_SENSITIVITY
     return out, _relaxed(p, h, *_closed_form_partials(p, patch, tr, d, v_xw, u.steer))

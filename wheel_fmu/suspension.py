@@ -1,5 +1,5 @@
 """The suspension's elements (model §14): spring and damper, linear or from a table, and the bump and
-rebound stops at the ends of the travel. Standard library only.
+rebound stops at the ends of the travel, and an active actuator. Standard library only.
 
 Signs: the compression x = z_u - z_hub [m] is positive in bound (the wheel moving up towards the
 body) and 0 at the static ride height; its rate v = vz_u - vz_hub [m/s] positive in bound too. Each
@@ -15,6 +15,7 @@ is interpolated linearly, beyond them extrapolated along its end segments.
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass
 
 MIN_TABLE_POINTS = 2
@@ -101,3 +102,50 @@ class Stops:
     def slope(self, compression: float) -> float:
         """d force / d compression [N/m]."""
         return 2.0 * self.stiffness * abs(self.penetration(compression))
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An active suspension's force actuator in parallel with spring and damper (model §14): its force u [N]
+    follows the command through a first-order lag ``lag`` [s] within |u| <= ``force_max`` [N]; it draws
+    P = max(u v_ext, 0) / ``efficiency`` + ``idle_power`` [W], v_ext the suspension's extension rate
+    [m/s] (u v_ext > 0: the actuator does work; the work done on it is not recovered)."""
+
+    force_max: float
+    lag: float
+    efficiency: float
+    idle_power: float
+
+    def __post_init__(self) -> None:
+        if not self.force_max >= 0.0:
+            raise ValueError(f"expected an actuator force limit >= 0 N, got {self.force_max:g}")
+        if not self.lag > 0.0:
+            raise ValueError(f"expected an actuator lag > 0 s, got {self.lag:g}")
+        if not 0.0 < self.efficiency <= 1.0:
+            raise ValueError(f"expected an actuator efficiency in (0, 1], got {self.efficiency:g}")
+        if not self.idle_power >= 0.0:
+            raise ValueError(f"expected an actuator idle power >= 0 W, got {self.idle_power:g}")
+
+    @property
+    def fitted(self) -> bool:
+        return self.force_max > 0.0
+
+    def target(self, command: float) -> float:
+        """The force [N] the lag tends to: the command within the limit."""
+        return min(max(command, -self.force_max), self.force_max)
+
+    def after(self, force: float, command: float, h: float) -> float:
+        """The force [N] ``h`` [s] after ``force`` under a held ``command``."""
+        target = self.target(command)
+        return target + (force - target) * math.exp(-h / self.lag)
+
+    def mean(self, force: float, command: float, h: float) -> float:
+        """The mean force [N] over those ``h`` [s]."""
+        target = self.target(command)
+        ratio = h / self.lag
+        share = -math.expm1(-ratio) / ratio if ratio > 1e-8 else 1.0 - 0.5 * ratio
+        return target + (force - target) * share
+
+    def power(self, force: float, extension_rate: float) -> float:
+        """The power it draws [W] at ``force`` [N] and the suspension's ``extension_rate`` [m/s]."""
+        return max(force * extension_rate, 0.0) / self.efficiency + self.idle_power

@@ -20,7 +20,7 @@ from .soil import (
     Soil,
     sinkage,
 )
-from .suspension import ForceTable, Stops
+from .suspension import Actuator, ForceTable, Stops
 from .wong_reece import WongReece
 
 SOIL_MODELS = ("thesis", "wong_reece")
@@ -50,7 +50,8 @@ class WheelUnitParams:
     The suspension's elements (model §14, :mod:`.suspension`): ``spring_table`` and ``damper_table``
     ((compression [m], force [N]) and (compression rate [m/s], force [N]) pairs; empty: the linear
     k_s, c_s), the stops at ``bump_travel`` and ``rebound_travel`` [m] from the ride height with
-    ``stop_stiffness`` [N/m^2].
+    ``stop_stiffness`` [N/m^2]; an active actuator where ``actuator_force_max`` [N] > 0, with its lag
+    ``actuator_lag`` [s], ``actuator_efficiency`` and ``actuator_idle_power`` [W].
     """
 
     unsprung_mass: float = 100.0
@@ -79,6 +80,10 @@ class WheelUnitParams:
     bump_travel: float = DEFAULT_TRAVEL
     rebound_travel: float = DEFAULT_TRAVEL
     stop_stiffness: float = DEFAULT_STOP_STIFFNESS
+    actuator_force_max: float = 0.0
+    actuator_lag: float = 0.02
+    actuator_efficiency: float = 0.7
+    actuator_idle_power: float = 20.0
 
     def __post_init__(self) -> None:
         if self.soil_model not in SOIL_MODELS:
@@ -98,6 +103,7 @@ class WheelUnitParams:
             except ValueError as exc:
                 raise ValueError(f"{name}: {exc}") from None
         self.stops  # noqa: B018 (checks the travel and the stiffness)
+        self.actuator  # noqa: B018
 
     @cached_property
     def spring(self) -> ForceTable | None:
@@ -112,6 +118,10 @@ class WheelUnitParams:
     @cached_property
     def stops(self) -> Stops:
         return Stops(self.bump_travel, self.rebound_travel, self.stop_stiffness)
+
+    @cached_property
+    def actuator(self) -> Actuator:
+        return Actuator(self.actuator_force_max, self.actuator_lag, self.actuator_efficiency, self.actuator_idle_power)
 
     @property
     def linear_suspension(self) -> bool:
@@ -139,8 +149,8 @@ class WheelUnitParams:
 
 
 def has_suspension_elements(p: WheelUnitParams) -> bool:
-    """Whether the unit's suspension differs from the linear one with the default stops (model §14)."""
-    return (not p.linear_suspension
+    """Whether the unit's suspension differs from the linear one with the default stops and no actuator (model §14)."""
+    return (not p.linear_suspension or p.actuator.fitted
             or (p.bump_travel, p.rebound_travel, p.stop_stiffness) != (DEFAULT_TRAVEL, DEFAULT_TRAVEL, DEFAULT_STOP_STIFFNESS))
 
 
@@ -151,11 +161,33 @@ class WheelState(NamedTuple):
     shear_x: float = 0.0  # transient slip only: shear displacements j_x, j_y [m]
     shear_y: float = 0.0
     resistance_direction: float = 0.0  # transient slip only: sigma of the resistances [-]
+    actuator_force: float = 0.0  # active suspension only: the actuator's force u [N] (model §14)
+    actuator_energy: float = 0.0  # and the energy it has drawn [J]
+
+
+_STEADY_FIELDS = WheelState._fields[:3]
+_TRANSIENT_FIELDS = WheelState._fields[3:6]
+_ACTUATOR_FIELDS = WheelState._fields[6:]
+
+
+def state_fields(p: WheelUnitParams) -> tuple[str, ...]:
+    """The :class:`WheelState` fields the unit integrates, in the order of :func:`~.forces.derivative`'s rates."""
+    return (*_STEADY_FIELDS, *(_TRANSIENT_FIELDS if p.transient_slip else ()), *(_ACTUATOR_FIELDS if p.actuator.fitted else ()))
 
 
 def state_size(p: WheelUnitParams) -> int:
     """How many of :class:`WheelState`'s fields the unit integrates."""
-    return 6 if p.transient_slip else 3
+    return len(state_fields(p))
+
+
+def packed_state(p: WheelUnitParams, x: WheelState) -> list[float]:
+    """The integrated fields of ``x`` (:func:`state_fields`), as a vector."""
+    return [getattr(x, name) for name in state_fields(p)]
+
+
+def unpacked_state(p: WheelUnitParams, values: list[float]) -> WheelState:
+    """The state of a vector of :func:`state_fields`."""
+    return WheelState(**dict(zip(state_fields(p), values)))
 
 
 def initial_state(p: WheelUnitParams, omega0: float) -> WheelState:
@@ -176,6 +208,7 @@ class WheelInputs(NamedTuple):
     terrain_z: float = 0.0
     ground_gravity: float | None = None  # g_z [m/s^2] on a grade (model §7); None: level ground, the parameter gravity
     damping: float | None = None  # [N s/m] commanded by a semi-active controller (model §9); None: the parameter c_s
+    actuator_command: float = 0.0  # [N] the force an active controller commands (model §14)
 
 
 def normal_gravity(p: WheelUnitParams, u: WheelInputs) -> float:
@@ -212,10 +245,14 @@ class WheelOutputs(NamedTuple):
     vz_unsprung: float  # [m/s]
     compression: float  # z_u - hub_z, bound positive [m] (model §14)
     stop_force: float  # the stops' part of Fz [N]
+    actuator_force: float  # the actuator's part of Fz [N]
+    actuator_power: float  # the power it draws [W]
+    actuator_energy: float  # the energy it has drawn [J]
 
 
 OUTPUT_NAMES: tuple[str, ...] = WheelOutputs._fields
-ELEMENT_OUTPUTS: tuple[str, ...] = ("compression", "stop_force")  # model §14's, recorded where a unit's elements are set
+# model §14's, recorded where a unit's elements are set
+ELEMENT_OUTPUTS: tuple[str, ...] = ("compression", "stop_force", "actuator_force", "actuator_power", "actuator_energy")
 INPUT_NAMES: tuple[str, ...] = WheelInputs._fields
 FORCE_INPUTS: tuple[str, ...] = ("hub_vx", "hub_vy", "steer", "terrain_z")  # the inputs Fx and Fy depend on, besides the state
 

@@ -21,6 +21,7 @@ from driver_fmu.steering import GEOMETRIES, TORQUE_STEERED
 from driver_fmu.traction import DEFAULT_GAIN, DEFAULT_RATE, DEFAULT_SLIP_TARGET
 from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
+from suspension_fmu.active import ACTIVE_LAWS
 from suspension_fmu.laws import LAWS
 from wheel_fmu.suspension import MAX_TABLE_POINTS, MIN_TABLE_POINTS, ForceTable
 from wheel_fmu.unit import SLIP_SINKAGES, SOIL_MODELS
@@ -48,12 +49,12 @@ _CHASSIS_KEYS = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "
                  "half_track_left", "half_track_right", "roll_arm", "pitch_arm", "gravity"}
 _WHEEL_KEYS = {"natural_frequency", "damping_ratio", "wheel_radius", "wheel_width", "spin_inertia", "suspension_stiffness",
                "suspension_damping", "radial_stiffness", "sprung_load", "v_eps", "max_substep", "spin_tolerance", "grouser_height",
-               "stop_stiffness"}
+               "stop_stiffness", "actuator_force_max", "actuator_lag", "actuator_efficiency", "actuator_idle_power"}
 _SOIL_KEYS = {"n", "k_c", "k_phi", "cohesion", "friction_angle", "friction_angle_deg", "unit_weight", "shear_modulus", "K_c", "K_gamma", "n1"}
 _SIGNED = {"roll_arm", "pitch_arm"}
 _POSITIVE = {"sprung_mass", "unsprung_mass", "body_length", "body_radius", "I_xx", "I_yy", "I_zz", "wheel_radius", "wheel_width",
              "spin_inertia", "natural_frequency", "radial_stiffness", "sprung_load", "v_eps", "spin_tolerance", "gravity",
-             "k_phi", "unit_weight", "shear_modulus"}
+             "k_phi", "unit_weight", "shear_modulus", "actuator_lag", "actuator_efficiency"}
 
 
 def _schedule(table: Table, values_key: str, *, degrees: bool = False) -> Schedule:
@@ -139,14 +140,24 @@ def _driver_settings(table: Table, speed: bool, yaw: bool, path: bool) -> dict[s
     return out
 
 
+ACTIVE_KEYS = ("sky_damping_ratio", "damper_relief", "levelling_bandwidth", "levelling_gain", "target_pitch_deg", "target_roll_deg")
+
+
 def _suspension(table: Table) -> dict[str, Any] | None:
-    """``[suspension]``: the damping law and the settings given (N s/m; alpha in [0, 1])."""
+    """``[suspension]``: the law and the settings given (N s/m; alpha, damper_relief in [0, 1]; the active
+    laws' settings of model §14, the targets in degrees)."""
     if not table.data:
         return None
-    out: dict[str, Any] = {"law": table.string("law", required=True, choices=LAWS)}
+    out: dict[str, Any] = {"law": table.string("law", required=True, choices=(*LAWS, *ACTIVE_LAWS))}
     for key in ("c_min", "c_max", "c_sky", "c_ground", "alpha"):
         if table.has(key):
             out[key] = table.number(key, minimum=0.0, maximum=1.0 if key == "alpha" else None)
+    for key in ACTIVE_KEYS:
+        if table.has(key):
+            if out["law"] not in ACTIVE_LAWS:
+                raise table.error(key, f"a setting of the active laws ({', '.join(ACTIVE_LAWS)}), not of law {out['law']!r}")
+            target = key.startswith("target_")
+            out[key] = table.number(key, minimum=-30.0 if target else 0.0, maximum=30.0 if target else (1.0 if key == "damper_relief" else None))
     table.done()
     return out
 
@@ -254,6 +265,8 @@ def _overrides(table: Table, allowed: set[str]) -> dict[str, float]:
             continue
         positive = key in _POSITIVE
         out[key] = table.number(key, positive=positive, minimum=None if positive or key in _SIGNED else 0.0)
+    if out.get("actuator_efficiency", 1.0) > 1.0:
+        raise table.error("actuator_efficiency", f"expected an efficiency in (0, 1], got {out['actuator_efficiency']}")
     if "friction_angle_deg" in out and not 0.0 < out["friction_angle_deg"] < 90.0:
         raise table.error("friction_angle_deg", f"expected an angle in (0, 90) deg, got {out['friction_angle_deg']}")
     table.done()

@@ -25,6 +25,7 @@ from driver_fmu.steering import TORQUE_STEERED, torque_sides, wheel_angles, yaw_
 from driver_fmu.traction import TractionControl
 from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
+from suspension_fmu.active import ACTIVE_LAWS, ActiveLaw
 from suspension_fmu.laws import DampingLaw
 from terrain_fmu.ground import GroundPlane, ground
 from terrain_fmu.surface import Terrain
@@ -37,6 +38,9 @@ from .spec import MOTOR, Drivetrain, PortMapping, SystemSpec, UnitSpec
 from .static import climb_torque, holding_torque
 from .topology import ParameterChange
 from .vehicle import Rover
+
+DAMPING_KEYS = ("c_min", "c_max", "c_sky", "c_ground", "alpha")  # [suspension]'s settings of the dampers' laws
+ACTIVE_SETTINGS = ("sky_damping_ratio", "damper_relief", "levelling_bandwidth", "levelling_gain")
 
 CRAB_MAX_STEER_DEG = 89.0  # the path follower's largest command for crab steering
 WONG_REECE_KEYS = ("wong_reece_c1", "wong_reece_c2", "wong_reece_rebound")
@@ -185,6 +189,10 @@ class Scenario:
                                   wheel=per_wheel)
         except (TypeError, ValueError) as exc:
             raise ScenarioError(self.file, "vehicle", str(exc)) from None
+        if self.suspension is not None and self.suspension["law"] in ACTIVE_LAWS:
+            # an active law with no actuator given: one that holds the spring anywhere in its travel (model §14)
+            rover = replace(rover, wheels=tuple(w if w.actuator.fitted else replace(w, actuator_force_max=w.suspension_stiffness * w.bump_travel)
+                                                for w in rover.wheels))
         drivetrain = self.drivetrain_spec()
         if drivetrain is None:
             return rover
@@ -316,7 +324,8 @@ class Scenario:
         motors = {int(name[len(MOTOR):]): unit for name, unit in specs.items() if name.startswith(MOTOR)}
         return SystemSpec(rover, chassis=specs.get("chassis", UnitSpec()), wheels=wheels, terrain=self.terrain,
                           terrain_unit=specs.get("terrain", UnitSpec()), initial_speed=self.initial_speed, fmu_dir=fmu_dir,
-                          suspension=self.damping_law(rover), suspension_unit=specs.get("suspension", UnitSpec()), seats=self.seats,
+                          suspension=self.damping_law(rover), active_suspension=self.active_law(rover),
+                          suspension_unit=specs.get("suspension", UnitSpec()), seats=self.seats,
                           drivetrain=self.drivetrain_spec(), motor_units=motors, battery_unit=specs.get("battery", UnitSpec()))
 
     def damping_law(self, rover: Rover) -> DampingLaw | None:
@@ -329,11 +338,23 @@ class Scenario:
         defaults = {"c_min": 0.2 * w.suspension_damping, "c_max": 2.0 * w.suspension_damping,
                     "c_sky": 2.0 * math.sqrt(w.suspension_stiffness * w.sprung_load / w.gravity),
                     "c_ground": 2.0 * math.sqrt((w.suspension_stiffness + w.radial_stiffness) * w.unsprung_mass), "alpha": 0.5}
-        settings = {**defaults, **{k: v for k, v in self.suspension.items() if k != "law"}}
+        settings = {**defaults, **{k: v for k, v in self.suspension.items() if k in DAMPING_KEYS}}
+        law = self.suspension["law"]
         try:
-            return DampingLaw(self.suspension["law"], **settings)
+            return DampingLaw("passive" if law in ACTIVE_LAWS else law, **settings)
         except ValueError as exc:
             raise ScenarioError(self.file, "suspension", str(exc)) from None
+
+    def active_law(self, rover: Rover) -> ActiveLaw | None:
+        """The ``[suspension]`` active law (model §14), its limits those of the wheels' actuators and travel; None
+        with a passive or semi-active law."""
+        if self.suspension is None or self.suspension["law"] not in ACTIVE_LAWS:
+            return None
+        settings = {k: v for k, v in self.suspension.items() if k in ACTIVE_SETTINGS}
+        settings.update({k[:-4]: math.radians(v) for k, v in self.suspension.items() if k in ("target_pitch_deg", "target_roll_deg")})
+        return ActiveLaw(self.suspension["law"], force_max=min(w.actuator_force_max for w in rover.wheels),
+                         bump_travel=min(w.bump_travel for w in rover.wheels), rebound_travel=min(w.rebound_travel for w in rover.wheels),
+                         **settings)
 
 
 def _cut_at(schedule: Schedule, t: float) -> Schedule:

@@ -18,7 +18,8 @@ from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
 from fmu_common.ports import BASE_UNITS, Port
 from suspension_fmu import ports as suspension_ports
-from suspension_fmu.laws import LAWS, DampingLaw
+from suspension_fmu.active import ActiveLaw
+from suspension_fmu.laws import DampingLaw
 from terrain_fmu import ports as terrain_ports
 from terrain_fmu.surface import Terrain
 from wheel_fmu import ports as wheel_ports
@@ -112,6 +113,7 @@ class SystemSpec:
     initial_omega: Sequence[float] | None = None  # [rad/s], default r omega = v0
     fmu_dir: Path | None = None  # where the default FMUs are; None: default_fmu_dir()
     suspension: DampingLaw | None = None  # None: passive dampers, no controller unit
+    active_suspension: ActiveLaw | None = None  # the controller's active law (model §14), its dampers then passive
     suspension_unit: UnitSpec = field(default_factory=UnitSpec)
     seats: tuple[tuple[float, float, float], ...] = chassis_ports.DEFAULT_SEATS[:2]  # crew seats (x, y, z) [m] from the CoG
     force_law: bool = True  # wheels and chassis that offer it exchange the forces' law over a step (docs/engine.md)
@@ -178,7 +180,7 @@ class SystemSpec:
         if name == TERRAIN:
             return terrain_parameters(self.rover, self.terrain)
         if name == SUSPENSION:
-            return suspension_parameters(self.rover, self.suspension)
+            return suspension_parameters(self.rover, self.suspension, self.active_suspension)
         if name == BATTERY:
             return battery_parameters(self.drivetrain.battery)
         if name.startswith(MOTOR):
@@ -212,11 +214,16 @@ def terrain_parameters(rover: Rover, terrain: Terrain | None) -> dict[str, float
     return values
 
 
-def suspension_parameters(rover: Rover, law: DampingLaw) -> dict[str, float | int]:
-    """The suspension controller's parameters for ``rover`` under ``law``, by contract name."""
-    values: dict[str, float | int] = {"n_wheels": rover.n_wheels, "law": LAWS.index(law.law), "c_min": law.c_min, "c_max": law.c_max,
-                                      "c_sky": law.c_sky, "c_ground": law.c_ground, "alpha": law.alpha}
+def suspension_parameters(rover: Rover, law: DampingLaw, active: ActiveLaw | None = None) -> dict[str, float | int]:
+    """The suspension controller's parameters for ``rover`` under ``law`` (and the ``active`` law), by contract name."""
+    values: dict[str, float | int] = {"n_wheels": rover.n_wheels, "law": suspension_ports.LAW_NAMES.index(law.law if active is None else active.law),
+                                      "c_min": law.c_min, "c_max": law.c_max, "c_sky": law.c_sky, "c_ground": law.c_ground, "alpha": law.alpha}
     values.update({f"wheel{i}.passive_damping": w.suspension_damping for i, w in enumerate(rover.wheels, start=1)})
+    if active is not None:  # a third-party semi-active controller need not have the active law's parameters
+        values.update({name: getattr(active, name) for name in suspension_ports.ACTIVE_PARAMETERS})
+        values.update(sprung_mass=rover.chassis.sprung_mass, I_xx=rover.chassis.I_xx, I_yy=rover.chassis.I_yy)
+        for i, (w, (x, y)) in enumerate(zip(rover.wheels, rover.positions()), start=1):
+            values.update({f"wheel{i}.stiffness": w.suspension_stiffness, f"wheel{i}.x": x, f"wheel{i}.y": y})
     return values
 
 

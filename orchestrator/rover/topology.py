@@ -31,7 +31,11 @@ inputs into the engine's :class:`~orchestrator.cosim.System`:
 - with a semi-active suspension, the chassis' ``wheel<i>.hub_vz`` and wheel
   i's ``vz_unsprung`` feed the suspension controller's ``wheel<i>.hub_vz``
   and ``wheel<i>.vz_unsprung``, and its ``wheel<i>.damping`` feeds wheel i's
-  ``damping``;
+  ``damping``; with an active law also wheel i's ``compression`` its
+  ``wheel<i>.compression``, the chassis' ``vz``, ``pitch``, ``roll``,
+  ``pitch_rate``, ``roll_rate`` its ``heave_rate``, ``pitch`` ... (and on a
+  terrain the grades), all held over the step, and its
+  ``wheel<i>.actuator_command`` feeds wheel i's ``actuator_command``;
 - every contract parameter a unit offers gets the configuration's value.
 
 Each unit's variables are found through its port map (model §5 names by
@@ -82,6 +86,8 @@ LAW_COUPLING = "law_coupling"  # the wheel parameter: 1 coupled through its law 
 DRIVER_SIGNALS = ("torque", "steer")
 GROUND_INPUTS = ("terrain_z", "ground_gravity")  # what the terrain unit hands each wheel
 SUSPENSION_INPUTS = ("hub_vz", "vz_unsprung")  # what the suspension controller reads of each wheel
+# what an active law reads of the chassis: the controller's input and the chassis' output
+ACTIVE_BODY_INPUTS = {"heave_rate": "vz", "pitch": "pitch", "roll": "roll", "pitch_rate": "pitch_rate", "roll_rate": "roll_rate"}
 TRACTION_SIGNALS = ("slip", "omega")  # what the driver's traction control reads of each wheel
 MOTOR_TO_BATTERY = ("power", *(f"demand.{d}" for d in DEMANDS))  # what the battery reads of each motor
 
@@ -202,7 +208,7 @@ class PortNeeds:
     with its soil map; ``closed_loop``: the chassis signals the driver's holds and path follower read;
     ``holds``: it closes a loop on the torque (a speed or yaw-rate hold, the traction control);
     ``traction``: its traction control reads the wheels' slip; ``path``: it follows a path;
-    ``suspension``: a controller commands the dampers; ``seats``: the crew seats whose accelerations
+    ``suspension``: a controller commands the dampers; ``active``: and the actuators (model §14); ``seats``: the crew seats whose accelerations
     are recorded; ``motored``: the wheels a motor drives; ``elements``: some wheel's suspension has
     elements beyond the linear default (model §14), whose travel and stop outputs are then recorded."""
 
@@ -215,6 +221,7 @@ class PortNeeds:
     traction: bool = False
     path: bool = False
     suspension: bool = False
+    active: bool = False
     seats: int = MAX_SEATS
     motored: tuple[int, ...] = ()
     elements: bool = False
@@ -222,8 +229,9 @@ class PortNeeds:
     @classmethod
     def of(cls, spec: SystemSpec, inputs: DriveInputs, *, diagnostics: bool) -> PortNeeds:
         return cls(spec.n_wheels, diagnostics, spec.terrain is not None, spec.soil_map, inputs.closed_loop,
-                   inputs.closes_torque, inputs.traction is not None, inputs.path is not None, spec.suspension is not None, len(spec.seats),
-                   tuple(spec.motored()), any(has_suspension_elements(w) for w in spec.rover.wheels))
+                   inputs.closes_torque, inputs.traction is not None, inputs.path is not None, spec.suspension is not None,
+                   spec.active_suspension is not None, len(spec.seats), tuple(spec.motored()),
+                   any(has_suspension_elements(w) for w in spec.rover.wheels))
 
     def wanted(self, name: str) -> list[tuple[str, str, bool]]:
         """(contract port, causality, required) of unit ``name``."""
@@ -236,10 +244,16 @@ class PortNeeds:
             wanted += [(f"wheel{i}.{h}", "output", True) for i in range(1, n + 1) for h in HUB_OUTPUTS]
             wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
             wanted += [(f"wheel{i}.{f}", "input", False) for i in range(1, n + 1) for f in LAW_INPUTS]
+            wanted += [(c, "output", True) for c in ACTIVE_BODY_INPUTS.values()] if self.active else []
             others = [p.name for p in contract.values() if p.causality == "output" and not p.name.startswith("wheel")]
             return wanted + [(p, "output", False) for p in others if not p.startswith("seat") or int(p[4:].split(".")[0]) <= seats]
         if name == SUSPENSION:
             wanted = [(f"wheel{i}.{s}", "input", True) for i in range(1, n + 1) for s in SUSPENSION_INPUTS]
+            if self.active:
+                wanted += [(f"wheel{i}.compression", "input", True) for i in range(1, n + 1)]
+                wanted += [(b, "input", True) for b in ACTIVE_BODY_INPUTS]
+                wanted += [(g, "input", True) for g in GRADE_INPUTS] if terrain else []
+                wanted += [(f"wheel{i}.actuator_command", "output", True) for i in range(1, n + 1)]
             return wanted + [(f"wheel{i}.damping", "output", True) for i in range(1, n + 1)]
         if name == DRIVER:
             wanted = [(f"wheel{i}.{s}", "output", True) for i in range(1, n + 1) for s in DRIVER_SIGNALS]
@@ -272,6 +286,7 @@ class PortNeeds:
         wanted += [(p, "input", True) for p in GROUND_INPUTS] if terrain else [("terrain_z", "input", False)]
         wanted += [(f"ground.{f}", "input", True) for f in SOIL_FIELDS] if soil_map else []
         wanted += [("damping", "input", True), ("vz_unsprung", "output", True)] if suspension else []
+        wanted += [("actuator_command", "input", True), ("compression", "output", True)] if self.active else []
         spin = ("omega",) if int(name[5:]) in motored else ()
         wanted += [(p, "output", True) for p in dict.fromkeys((*spin, *(TRACTION_SIGNALS if self.traction else ())))]
         wanted += [(p, "output", True) for p in REQUIRED_WHEEL_OUTPUTS]
@@ -469,6 +484,15 @@ def _wiring(spec: SystemSpec, inputs: DriveInputs, ports: dict[str, dict[str, Po
             connections.append(_connect(name, ports[name]["vz_unsprung"], SUSPENSION, controller[f"{name}.vz_unsprung"], predictor="hold"))
             connections.append(_connect(SUSPENSION, controller[f"{name}.damping"], name, ports[name]["damping"]))
             signals.append(_signal(f"{name}.damping", SUSPENSION, controller[f"{name}.damping"]))
+            if spec.active_suspension is not None:
+                connections.append(_connect(name, ports[name]["compression"], SUSPENSION, controller[f"{name}.compression"], predictor="hold"))
+                connections.append(_connect(SUSPENSION, controller[f"{name}.actuator_command"], name, ports[name]["actuator_command"]))
+                signals.append(_signal(f"{name}.actuator_command", SUSPENSION, controller[f"{name}.actuator_command"]))
+        if spec.active_suspension is not None:
+            connections += [_connect(CHASSIS, chassis[source], SUSPENSION, controller[target], predictor="hold")
+                            for target, source in ACTIVE_BODY_INPUTS.items()]
+            if spec.terrain is not None:
+                connections += [_connect(TERRAIN, ports[TERRAIN][g], SUSPENSION, controller[g], predictor="hold") for g in GRADE_INPUTS]
     if spec.drivetrain is not None:
         _wire_drivetrain(spec, ports, connections, signals)
     # the driver extrapolates the rates to mid-step itself, and its continuous outputs are
