@@ -165,12 +165,12 @@ def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, 
     result = simulate_reference(
         system.rover, inputs, initial_speed=scenario.initial_speed, stop_time=scenario.duration,
         output_interval=scenario.output_interval or scenario.step_size, terrain=scenario.terrain, suspension=system.suspension,
-        seats=scenario.seats, drivetrain=system.drivetrain,
+        seats=scenario.seats, drivetrain=system.drivetrain, active_suspension=system.active_suspension,
         motor_failures={f.wheel_index: (f.time, f.locked) for f in scenario.motor_failures()},
     )
     result.to_csv(csv)
     seat_figures, summary["ride_note"] = ride_figures(result, scenario.n_wheels, len(scenario.seats), scenario.ride_start)
-    summary["key_figures"] = {**key_figures(result, scenario.n_wheels), **seat_figures}
+    summary["key_figures"] = {**key_figures(result, scenario.n_wheels, scenario.settling_time), **seat_figures}
     summary["steps"] = None
     return result
 
@@ -178,7 +178,7 @@ def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, 
 def _cosimulate(scenario: Scenario, system: SystemSpec, inputs, settings: RunSettings, summary: dict[str, Any]) -> RunResult:
     """The co-simulation of ``scenario`` under ``settings`` (streaming to its output file), its key figures and ride
     figures accumulated as it goes into ``summary``, even when it fails; the result read back for the figures."""
-    accumulated = KeyFigures(scenario.n_wheels)
+    accumulated = KeyFigures(scenario.n_wheels, scenario.settling_time)
     ride = RideMetrics(scenario.n_wheels, len(scenario.seats), scenario.ride_start)
     try:
         done = run_cosimulation(system, inputs, settings.replace(consumers=[accumulated, ride]), events=scenario.parameter_events())

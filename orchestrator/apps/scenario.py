@@ -152,6 +152,8 @@ def _suspension(table: Table) -> dict[str, Any] | None:
     for key in ("c_min", "c_max", "c_sky", "c_ground", "alpha"):
         if table.has(key):
             out[key] = table.number(key, minimum=0.0, maximum=1.0 if key == "alpha" else None)
+    if table.has("settling_time"):
+        out["settling_time"] = table.number("settling_time", minimum=0.0)
     for key in ACTIVE_KEYS:
         if table.has(key):
             if out["law"] not in ACTIVE_LAWS:

@@ -31,13 +31,19 @@ class KeyFigures:
     entries and overshoots come before and after. Where the wheels' suspension elements are
     recorded (model §14): the stop contacts (each time a wheel enters a stop, in all), the peak
     |stop force| [N], the largest compression and extension per wheel [m] (the travel used) and
-    the peak |jerk| d(a_z)/dt at the seats [m/s^3] (differences between samples).
+    the peak |jerk| d(a_z)/dt at the seats [m/s^3] (differences between samples); with actuators the
+    energy they drew [J] and their peak power per wheel [W]. Given ``tilt_from`` [s] (a run with a
+    suspension controller: its settling time), the largest and the mean tilt of the cabin against
+    local gravity from then on [deg] (:func:`cabin_tilt`).
 
     A recorder consumer: :meth:`start` with the signal names, :meth:`add` each sample.
     """
 
-    def __init__(self, n_wheels: int) -> None:
+    def __init__(self, n_wheels: int, tilt_from: float | None = None) -> None:
         self.n_wheels = n_wheels
+        self.tilt_from = tilt_from
+        self._tilt_sum = 0.0
+        self._tilt_samples = 0
         self._rows: list[np.ndarray] = []
         self._times: list[float] = []
         self._first: float | None = None
@@ -66,6 +72,10 @@ class KeyFigures:
                         if f"wheel{i}.compression" in index and f"wheel{i}.stop_force" in index]
         self._seat_az = [index[name] for name in names if name.startswith("chassis.seat") and name.endswith(".az")]
         self._stop_contacts = 0
+        self._actuators = [(i, index[f"wheel{i}.actuator_power"], index[f"wheel{i}.actuator_energy"]) for i in wheels
+                           if f"wheel{i}.actuator_power" in index and f"wheel{i}.actuator_energy" in index]
+        attitude = ("chassis.pitch", "chassis.roll", "terrain.grade_pitch", "terrain.grade_roll")
+        self._attitude = [index.get(name) for name in attitude] if self.tilt_from is not None and all(a in index for a in attitude[:2]) else None
 
     def add(self, t: float, row: np.ndarray) -> None:
         self._times.append(t)
@@ -102,6 +112,17 @@ class KeyFigures:
             self._peak("motor_power", float(np.abs(rows[:, [ix[f"motor{i}.power"] for i in self._motors]]).max()))
         if self._travel:
             self._fold_travel(t, rows)
+        for i, power, _ in self._actuators:
+            self._peak(f"actuator_power{i}", float(rows[:, power].max()))
+        if self._attitude is not None:
+            settled = (t >= self.tilt_from)[fresh]
+            if settled.any():
+                pitch, roll, grade_pitch, grade_roll = (np.zeros(int(settled.sum())) if j is None else rows[fresh][settled, j]
+                                                        for j in self._attitude)
+                tilt = cabin_tilt(pitch, roll, grade_pitch, grade_roll)
+                self._peak("cabin_tilt", float(tilt.max()))
+                self._tilt_sum += float(tilt.sum())
+                self._tilt_samples += len(tilt)
         if "driver.cross_track_error" in ix:
             error = rows[:, ix["driver.cross_track_error"]]
             self._cross_track_squares += float(np.sum(error[fresh] ** 2))
@@ -217,6 +238,14 @@ class KeyFigures:
                 figures["peak_seat_jerk"] = peaks["seat_jerk"]
             figures.update({f"bump_used_wheel{i}": peaks[f"bump_used{i}"] for i, _, _ in self._travel})
             figures.update({f"rebound_used_wheel{i}": peaks[f"rebound_used{i}"] for i, _, _ in self._travel})
+        if self._actuators:
+            figures["actuator_energy"] = float(sum(last[energy] for _, _, energy in self._actuators))
+            powers = {i: peaks[f"actuator_power{i}"] for i, _, _ in self._actuators}
+            figures["peak_actuator_power"] = max(powers.values())
+            figures.update({f"peak_actuator_power_wheel{i}": v for i, v in powers.items()})
+        if self._tilt_samples:
+            figures.update(cabin_tilt_max_deg=math.degrees(peaks["cabin_tilt"]),
+                           cabin_tilt_mean_deg=math.degrees(self._tilt_sum / self._tilt_samples))
         return figures
 
     def _drivetrain(self, last: np.ndarray) -> dict[str, float]:
@@ -253,11 +282,12 @@ FIGURE_NAMES = ("duration", "distance_travelled", "final_X", "final_Y", "final_h
                 "battery_energy", "drive_energy", "loss_energy", "hotel_energy", "regen_energy", "brake_energy", "battery_loss_energy",
                 "final_soc", "energy_per_km", "range_left_km", "peak_motor_power", "time_at_torque_limit", "time_above_base_speed",
                 # suspension elements (model §14)
-                "stop_contacts", "peak_stop_force", "peak_seat_jerk",
+                "stop_contacts", "peak_stop_force", "peak_seat_jerk", "actuator_energy", "peak_actuator_power",
+                "cabin_tilt_max_deg", "cabin_tilt_mean_deg",
                 # ride (orchestrator.rover.ride)
                 "peak_pitch_rate_deg_s", "peak_roll_rate_deg_s", "wheel_load_variation_max", "wheel_load_variation_mean",
                 "ride_awz_max", "ride_av_max", "ride_vdvz_max")
-PER_WHEEL_FIGURES = ("peak_torque_wheel", "motor_energy_wheel", "bump_used_wheel", "rebound_used_wheel")
+PER_WHEEL_FIGURES = ("peak_torque_wheel", "motor_energy_wheel", "bump_used_wheel", "rebound_used_wheel", "peak_actuator_power_wheel")
 PER_SEAT_FIGURES = ("awx", "awy", "awz", "av", "vdvx", "vdvy", "vdvz")  # seat<k>_<figure>
 
 
@@ -287,6 +317,11 @@ PRESENTATION: dict[str, tuple[str, str, str, float]] = {
     "stop_contacts": ("Suspension", "stop contacts, all wheels", "-", 1.0),
     "peak_stop_force": ("Suspension", "peak stop force", "N", 1.0),
     "peak_seat_jerk": ("Suspension", "peak vertical jerk at a seat", "m/s³", 1.0),
+    "actuator_energy": ("Suspension", "drawn by the active actuators", "kJ", 1e-3),
+    "peak_actuator_power": ("Suspension", "peak power of an actuator", "kW", 1e-3),
+    "peak_actuator_power_wheel": ("Suspension", "peak actuator power, wheel", "kW", 1e-3),
+    "cabin_tilt_max_deg": ("Suspension", "cabin tilt against gravity, largest after settling", "deg", 1.0),
+    "cabin_tilt_mean_deg": ("Suspension", "cabin tilt against gravity, mean after settling", "deg", 1.0),
     "bump_used_wheel": ("Suspension", "bump travel used, wheel", "mm", 1e3),
     "rebound_used_wheel": ("Suspension", "rebound travel used, wheel", "mm", 1e3),
     "peak_motor_torque": ("Energy", "peak motor torque", "N m", 1.0),
@@ -370,6 +405,15 @@ def motion(figures: dict[str, float]) -> str | None:
     return state + (", wheels spinning" if figures.get("final_peak_slip", 0.0) >= SPINNING else "")
 
 
+def cabin_tilt(pitch: np.ndarray, roll: np.ndarray, grade_pitch: np.ndarray, grade_roll: np.ndarray) -> np.ndarray:
+    """The angle [rad] between the cabin's up axis and the local vertical: the body's pitch and roll
+    relative to the ground plane (R_y(pitch) R_x(roll)), the plane's against gravity (model §7: local up
+    is (-sin θ_p, cos θ_p sin θ_r, cos θ_p cos θ_r) in the ground's frame)."""
+    up = (np.sin(pitch) * np.cos(roll), -np.sin(roll), np.cos(pitch) * np.cos(roll))
+    vertical = (-np.sin(grade_pitch), np.cos(grade_pitch) * np.sin(grade_roll), np.cos(grade_pitch) * np.cos(grade_roll))
+    return np.arccos(np.clip(sum(a * b for a, b in zip(up, vertical)), -1.0, 1.0))
+
+
 def _circle_radius(normal: np.ndarray) -> float | None:
     try:
         a, b, c = np.linalg.solve(normal[:, :3], normal[:, 3])
@@ -379,8 +423,8 @@ def _circle_radius(normal: np.ndarray) -> float | None:
     return float(math.sqrt(squared)) if squared > 0.0 else None
 
 
-def key_figures(result: RunResult, n_wheels: int) -> dict[str, float]:
+def key_figures(result: RunResult, n_wheels: int, tilt_from: float | None = None) -> dict[str, float]:
     """The :class:`KeyFigures` of a whole result."""
-    acc = KeyFigures(n_wheels)
+    acc = KeyFigures(n_wheels, tilt_from)
     replay(result, acc)
     return acc.figures()

@@ -30,6 +30,8 @@ from driver_fmu.traction import MAX_CUT
 from drivetrain_fmu.battery import torque_scale
 from drivetrain_fmu.motor import demand
 from drivetrain_fmu.ports import BATTERY_ENERGIES
+from suspension_fmu.active import ActiveLaw, BodyMotion, actuator_commands
+from suspension_fmu.active import integral_rate as active_integral_rate
 from suspension_fmu.laws import DampingLaw, damping_command
 from terrain_fmu.ground import Ground, GroundPlane, ground
 from terrain_fmu.surface import Terrain
@@ -38,7 +40,7 @@ from wheel_fmu.soil import Soil
 
 from ..cosim.results import RunResult
 from .inputs import DriveInputs
-from .spec import Drivetrain
+from .spec import Drivetrain, body_modes
 
 N_CHASSIS = len(chassis.ChassisState._fields)
 
@@ -76,6 +78,7 @@ class _Point(NamedTuple):
     pursuit: Pursuit | None
     commands: list[float]
     motors: _Motors | None
+    active: tuple[BodyMotion, list[float]] | None = None  # what an active law read and the actuators it commanded
 
 
 class _Model:
@@ -83,9 +86,11 @@ class _Model:
 
     def __init__(self, rover, inputs: DriveInputs, terrain: Terrain | None, suspension: DampingLaw | None = None,
                  seats: Sequence[tuple[float, float, float]] = (), drivetrain: Drivetrain | None = None,
-                 motor_failures: Mapping[int, tuple[float, bool]] | None = None) -> None:
+                 motor_failures: Mapping[int, tuple[float, bool]] | None = None, active: ActiveLaw | None = None) -> None:
         self.rover = rover
         self.suspension = suspension
+        self.active = active
+        self.body = body_modes(rover) if active is not None else None
         self.seats = tuple(seats)
         self.inputs = inputs
         self.positions = rover.positions()
@@ -112,6 +117,9 @@ class _Model:
         # the state of charge, then each motor's energies, then the battery's
         self.soc_index = end if drivetrain is not None else None
         end += 0 if drivetrain is None else 1 + len(SOLVED_MOTOR_ENERGIES) * len(drivetrain.motored) + len(BATTERY_ENERGIES)
+        # the levelling's integrals of the (pitch, roll) error
+        self.level_index = end if active is not None and active.levelling else None
+        end += 2 if self.level_index is not None else 0
         self.n_states = end
         self.outside = asdict(rover.wheels[0].soil)  # the soil map's soil outside its regions
         self._soils: dict[tuple, wheel.WheelUnitParams] = {}
@@ -177,17 +185,20 @@ class _Model:
         torques = self.torques(t, scheduled, y, cs, pursuit, steers)
         g = self.ground(cs)
         flat = y.tolist()
-        units = []
+        corners = []
         for i, (params, (xi, yi)) in enumerate(zip(self.rover.wheels, self.positions)):
             if t >= self.locked_at.get(i + 1, math.inf):
                 params = self._locked[i + 1]
             if g is not None and self.terrain.soil_regions:
                 params = self._on_soil(params, self.terrain.soil_at(*g.points[i], self.outside))
-            ws = wheel.WheelState(*flat[self.offsets[i]: self.offsets[i + 1]])
+            ws = wheel.unpacked_state(params, flat[self.offsets[i]: self.offsets[i + 1]])
+            corners.append((params, ws, chassis.hub_kinematics(cs, xi, yi)))
+        active = self.actuators(cs, g, corners, y)
+        units = []
+        for i, (params, ws, hub) in enumerate(corners):
             tz, g_z = (terrain_z[i], None) if g is None else (g.terrain_z[i], g.gravity[2])
-            hub = chassis.hub_kinematics(cs, xi, yi)
             damping = None if self.suspension is None else damping_command(self.suspension, params.suspension_damping, hub[1], ws.vz_unsprung)
-            u = wheel.WheelInputs(*hub, steers[i], torques[i], tz, g_z, damping)
+            u = wheel.WheelInputs(*hub, steers[i], torques[i], tz, g_z, damping, 0.0 if active is None else active[1][i])
             units.append((params, ws, u, wheel.outputs(params, ws, u)))
         motors = None
         if self.traction is not None or self.drivetrain is not None:  # a wheel's outputs do not depend on its torque
@@ -196,7 +207,17 @@ class _Model:
             wheel_torques = cut if motors is None else [motors.torque.get(i, cut[i - 1]) for i in range(1, len(units) + 1)]
             units = [(params, ws, u._replace(torque=wheel_torques[i]), out) for i, (params, ws, u, out) in enumerate(units)]
         loads = chassis.wheel_loads(self.positions, [o.Fx for *_, o in units], [o.Fy for *_, o in units], [o.Fz for *_, o in units])
-        return _Point(cs, g, units, loads, pursuit, torques, motors)
+        return _Point(cs, g, units, loads, pursuit, torques, motors, active)
+
+    def actuators(self, cs: chassis.ChassisState, g: Ground | None, corners, y: np.ndarray) -> tuple[BodyMotion, list[float]] | None:
+        """What the active law reads of the rover and the force it commands of each actuator (None without one)."""
+        if self.active is None:
+            return None
+        grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
+        motion = BodyMotion(cs.vz, cs.pitch, cs.roll, cs.pitch_rate, cs.roll_rate, *grades, tuple(hub[1] for _, _, hub in corners),
+                            tuple(ws.vz_unsprung for _, ws, _ in corners), tuple(ws.z_unsprung - hub[0] for _, ws, hub in corners))
+        integral = (0.0, 0.0) if self.level_index is None else (float(y[self.level_index]), float(y[self.level_index + 1]))
+        return motion, actuator_commands(self.active, self.body, motion, integral)
 
     def cut_commands(self, y: np.ndarray, commands: Sequence[float], units) -> list[float]:
         """The torque each wheel's motor is asked for: the driver's ``commands``, less the traction control's cut."""
@@ -221,7 +242,7 @@ class _Model:
         return _Motors(torque, power, loss, terminal, brake, dt.battery.current(terminal, soc))
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        cs, g, units, loads, pursuit, commands, motors = self.evaluate(y, t)
+        cs, g, units, loads, pursuit, commands, motors, active = self.evaluate(y, t)
         grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
         dy = list(chassis.derivative(self.rover.chassis, cs, loads, *grades))
         for params, ws, u, out in units:
@@ -238,6 +259,8 @@ class _Model:
                 dy.append(0.0 if (cut <= 0.0 and rate < 0.0) or (cut >= MAX_CUT and rate > 0.0) else rate)
         if self.drivetrain is not None:
             dy.extend(self._drivetrain_rates(motors, units))
+        if self.level_index is not None:
+            dy.extend(active_integral_rate(self.active, *active))
         return np.array(dy)
 
     def _drivetrain_rates(self, motors: _Motors, units) -> list[float]:
@@ -271,6 +294,9 @@ def _sparsity(model: _Model) -> lil_matrix:
         for i in range(model.rover.n_wheels):
             pattern[model.cut_index + i, :] = 1
             pattern[model.offsets[i]: model.offsets[i + 1], model.cut_index + i] = 1
+    if model.level_index is not None:  # the integrals read the chassis and every wheel; every actuator reads them
+        pattern[model.level_index: model.level_index + 2, :] = 1
+        coupled += [model.level_index, model.level_index + 1]
     if model.soc_index is not None:
         coupled.append(model.soc_index)
         pattern[model.soc_index:, :] = 1  # the charge and the energies: quadratures of everything
@@ -296,6 +322,7 @@ def simulate_reference(
     seats: Sequence[tuple[float, float, float]] = (),
     drivetrain: Drivetrain | None = None,
     motor_failures: Mapping[int, tuple[float, bool]] | None = None,
+    active_suspension: ActiveLaw | None = None,
 ) -> RunResult:
     """Solve the rover's equations from static equilibrium at ``initial_speed`` [m/s].
 
@@ -307,7 +334,8 @@ def simulate_reference(
     whose accelerations are recorded. A ``drivetrain`` puts its motors on its motored wheels and
     its battery behind them; ``motor_failures`` (wheel -> (time [s], locked)): from then on that
     motor gives nothing and draws nothing (its torque schedules in ``inputs`` are cut there), and
-    a locked one holds its wheel still. With traction control in ``inputs`` the default method is BDF
+    a locked one holds its wheel still. An ``active_suspension`` law commands the actuators
+    continuously (its levelling integrals as states). With traction control in ``inputs`` the default method is BDF
     (Radau's Newton iteration diverged at the kinks of the cut integrals' bounds). ``max_step`` [s] bounds the solver's
     step: by default none on level ground, :data:`TERRAIN_MAX_STEP` on a
     terrain, whose kinks and lift-offs a large step would leap over into
@@ -316,12 +344,12 @@ def simulate_reference(
     """
     if inputs.n_wheels != rover.n_wheels:
         raise ValueError(f"inputs for {inputs.n_wheels} wheels given to a {rover.n_wheels}-wheel rover")
-    model = _Model(rover, inputs, terrain, suspension, seats, drivetrain, motor_failures)
+    model = _Model(rover, inputs, terrain, suspension, seats, drivetrain, motor_failures, active_suspension)
     y0 = np.zeros(model.n_states)
     y0[chassis.ChassisState._fields.index("vx")] = initial_speed
     for i, params in enumerate(rover.wheels):
         omega = initial_omega[i] if initial_omega is not None else initial_speed / params.wheel_radius
-        y0[model.offsets[i]: model.offsets[i + 1]] = wheel.initial_state(params, omega)[: wheel.state_size(params)]
+        y0[model.offsets[i]: model.offsets[i + 1]] = wheel.packed_state(params, wheel.initial_state(params, omega))
     if inputs.speed_hold is not None:
         y0[model.speed_index] = inputs.speed_hold.torque0
     if drivetrain is not None:
@@ -390,7 +418,7 @@ def _signals(model: _Model, t_out: np.ndarray, states: np.ndarray) -> RunResult:
     table = np.empty((len(t_out), len(names)))
     model.rewind()
     for k, (t, y) in enumerate(zip(t_out, states)):
-        cs, g, units, loads, pursuit, _, motors = model.evaluate(y, float(t))
+        cs, g, units, loads, pursuit, _, motors, _ = model.evaluate(y, float(t))
         grades = (0.0, 0.0) if g is None else (g.grade_pitch, g.grade_roll)
         body = chassis.body_acceleration(rover.chassis, cs, loads, *grades)
         row = [*cs, body.ax, body.ay, chassis.sideslip(cs), body.az]
@@ -437,12 +465,12 @@ def simulate_wheel_reference(
 ) -> RunResult:
     """One wheel unit under constant inputs (a prescribed hub motion), solved monolithically."""
     def rhs(_t: float, y: np.ndarray) -> list[float]:
-        return list(wheel.derivative(params, wheel.WheelState(*y.tolist()), inputs))
+        return list(wheel.derivative(params, wheel.unpacked_state(params, y.tolist()), inputs))
 
     t_eval = np.asarray(times, dtype=float)
     size = wheel.state_size(params)
     sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), list(initial_state)[:size], method="Radau", t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"wheel reference failed: {sol.message}")
-    rows = [wheel.outputs(params, wheel.WheelState(*y), inputs) for y in sol.y.T.tolist()]
+    rows = [wheel.outputs(params, wheel.unpacked_state(params, y), inputs) for y in sol.y.T.tolist()]
     return RunResult(t_eval, {name: np.array([r[j] for r in rows]) for j, name in enumerate(wheel.OUTPUT_NAMES)})

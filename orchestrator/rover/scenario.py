@@ -328,6 +328,14 @@ class Scenario:
                           suspension_unit=specs.get("suspension", UnitSpec()), seats=self.seats,
                           drivetrain=self.drivetrain_spec(), motor_units=motors, battery_unit=specs.get("battery", UnitSpec()))
 
+    @property
+    def settling_time(self) -> float | None:
+        """[s] from which a run with a suspension controller counts the cabin's tilt (``[suspension] settling_time``,
+        default the ride's start); None without one."""
+        if self.suspension is None:
+            return None
+        return self.suspension.get("settling_time", self.ride_start)
+
     def damping_law(self, rover: Rover) -> DampingLaw | None:
         """The ``[suspension]`` law, its defaults from wheel 1's suspension (model §9, docs/ride.md):
         c_min = 0.2 c_s, c_max = 2 c_s, c_sky = 2 sqrt(k_s m_s,wheel) (the body mode critically damped),

@@ -18,7 +18,7 @@ from drivetrain_fmu.battery import Battery
 from drivetrain_fmu.motor import Motor
 from fmu_common.ports import BASE_UNITS, Port
 from suspension_fmu import ports as suspension_ports
-from suspension_fmu.active import ActiveLaw
+from suspension_fmu.active import ActiveLaw, BodyModes
 from suspension_fmu.laws import DampingLaw
 from terrain_fmu import ports as terrain_ports
 from terrain_fmu.surface import Terrain
@@ -225,6 +225,13 @@ def suspension_parameters(rover: Rover, law: DampingLaw, active: ActiveLaw | Non
         for i, (w, (x, y)) in enumerate(zip(rover.wheels, rover.positions()), start=1):
             values.update({f"wheel{i}.stiffness": w.suspension_stiffness, f"wheel{i}.x": x, f"wheel{i}.y": y})
     return values
+
+
+def body_modes(rover: Rover) -> BodyModes:
+    """The rover's body as the active laws see it (model §14): hub positions, suspensions, mass and inertias."""
+    x, y = zip(*rover.positions())
+    return BodyModes(x, y, tuple(w.suspension_stiffness for w in rover.wheels), tuple(w.suspension_damping for w in rover.wheels),
+                     rover.chassis.sprung_mass, rover.chassis.I_xx, rover.chassis.I_yy)
 
 
 def battery_parameters(battery: Battery) -> dict[str, float]:
