@@ -411,7 +411,8 @@ def cabin_tilt(pitch: np.ndarray, roll: np.ndarray, grade_pitch: np.ndarray, gra
     is (-sin θ_p, cos θ_p sin θ_r, cos θ_p cos θ_r) in the ground's frame)."""
     up = (np.sin(pitch) * np.cos(roll), -np.sin(roll), np.cos(pitch) * np.cos(roll))
     vertical = (-np.sin(grade_pitch), np.cos(grade_pitch) * np.sin(grade_roll), np.cos(grade_pitch) * np.cos(grade_roll))
-    return np.arccos(np.clip(sum(a * b for a, b in zip(up, vertical)), -1.0, 1.0))
+    cross = (up[1] * vertical[2] - up[2] * vertical[1], up[2] * vertical[0] - up[0] * vertical[2], up[0] * vertical[1] - up[1] * vertical[0])
+    return np.arctan2(np.sqrt(sum(c * c for c in cross)), sum(a * b for a, b in zip(up, vertical)))  # exact near 0, where arccos is not
 
 
 def _circle_radius(normal: np.ndarray) -> float | None:
