@@ -12,6 +12,8 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
+from wheel_fmu.unit import has_suspension_elements
+
 from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResult, RunSettings, simulate
 from ..cosim.checkpoints import CheckpointError, read_checkpoint
 from ..cosim.run import MAX_STEPS
@@ -26,6 +28,7 @@ from ..rover.scenario import ParameterSetting
 from ..rover.spec import BATTERY, SystemSpec, default_fmu_dir
 from ..rover.static import format_static_table, static_table
 from ..rover.steering_figures import plot_steering_run
+from ..rover.suspension_figures import plot_suspension_run
 from ..rover.terrain_figures import animate_run, plot_terrain_run
 from ..ssp import SspError, read_ssp
 from ..tools.build import build_fmus, built_fmi_version, fmus_up_to_date
@@ -197,7 +200,8 @@ def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult 
                       figures: bool, animate: bool, log) -> None:
     """The figures of a terrain, a steered, a suspension or a drivetrain run beside the common ones, and the animation."""
     steered = scenario.path is not None or scenario.yaw_rate is not None or scenario.steering not in ("front", "double", "none")
-    extra = scenario.terrain is not None or steered or scenario.suspension is not None or system.drivetrain is not None
+    elements = any(has_suspension_elements(w) for w in system.rover.wheels)
+    extra = scenario.terrain is not None or steered or scenario.suspension is not None or system.drivetrain is not None or elements
     if result is None or len(result.time) <= 1 or not (figures and extra or animate):
         return
     positions = system.rover.positions()
@@ -210,6 +214,8 @@ def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult 
         plot_ride(result, scenario.n_wheels, out / "figures", title, outcome.summary.get("key_figures"))
     if figures and system.drivetrain is not None:
         plot_drivetrain_run(result, system.motored(), scenario.terrain, positions, out / "figures", title)
+    if figures and (elements or scenario.suspension is not None):
+        plot_suspension_run(result, system.rover.wheels, system.rover.labels(), out / "figures", title, scenario.settling_time)
     if animate:
         log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
 

@@ -76,12 +76,13 @@ def contract_checks(fmu: FmuFile) -> Check:
     while kind == "battery" and f"motor{n + 1}.power" in fmu.variables:
         n += 1
     motored = tuple(range(1, n + 1)) if kind == "battery" else ()
-    wanted = [(port, causality) for port, causality, _ in PortNeeds(n, motored=motored).wanted(name)]
+    active = kind == "suspension" and "wheel1.actuator_command" in fmu.variables  # a controller with the active laws of §14
+    wanted = [(port, causality) for port, causality, _ in PortNeeds(n, motored=motored, active=active).wanted(name)]
     for port, causality in wanted:
         resolve_port(kind, fmu, port, PortMapping(port), causality, contract[port].unit, problems)
     if problems:
         return Check("port contract", FAIL, f"{len(problems)} problem(s): " + "; ".join(p.split(": ", 1)[-1] for p in problems[:5]))
-    section = {"terrain": "§7", "suspension": "§9", "motor": "§13", "battery": "§13"}.get(kind, "§5")
+    section = {"terrain": "§7", "suspension": "§9 and §14" if active else "§9", "motor": "§13", "battery": "§13"}.get(kind, "§5")
     return Check("port contract", PASS, f"every {kind} port of model {section} (docs/model.md), with causality and unit")
 
 
