@@ -106,8 +106,9 @@ def test_a_nan_producing_parameter_set(tmp_path, fmus_env):
 
 
 def test_a_diverging_run(tmp_path, fmus_env):
-    # a negative suspension stiffness: the unsprung mass runs away within a fraction of a second
-    code, summary, result = _run(tmp_path, SHORT + "\n[units.wheel5.parameters]\nsuspension_stiffness = -1.0e7\nradial_stiffness = 0.0\n", fmus_env)
+    # a negative suspension stiffness: the unsprung mass runs away within a fraction of a second (no stops to catch it)
+    code, summary, result = _run(tmp_path, SHORT + "\n[units.wheel5.parameters]\nsuspension_stiffness = -1.0e7\nradial_stiffness = 0.0\n"
+                                 "stop_stiffness = 0.0\n", fmus_env)
     assert code == 1 and summary["status"] == "failed"
     assert summary["reason"].startswith("wheel5: Fz = ") and "beyond the physical bound 1e+08: the run diverges" in summary["reason"]
     assert 0 < len(result.time) < 61 and np.all(np.isfinite(result["chassis.X"]))

@@ -41,9 +41,8 @@ def suspension_force(p: WheelUnitParams, u: WheelInputs, z_u: float, vz_u: float
         spring = p.suspension_stiffness * compression if p.spring is None else p.spring.value(compression)
         damper = suspension_damping(p, u) * rate if p.damper is None or u.damping is not None else p.damper.value(rate)
         force = p.sprung_load + spring + damper
-    stop = p.stops.force(compression)
-    if stop:
-        force += stop
+    if not -p.rebound_travel <= compression <= p.bump_travel:
+        force += p.stops.force(compression)
     return force + actuator if actuator else force
 
 
@@ -214,8 +213,9 @@ def outputs(p: WheelUnitParams, x: WheelState, u: WheelInputs, patch: Contact | 
 def suspension_outputs(p: WheelUnitParams, u: WheelInputs, x: WheelState) -> tuple[float, float, float, float, float]:
     """(compression [m], the stops' force [N], the actuator's force [N], power [W] and energy [J]) at ``x`` (model §14)."""
     compression = x.z_unsprung - u.hub_z
-    power = p.actuator.power(x.actuator_force, u.hub_vz - x.vz_unsprung) if p.actuator.fitted else 0.0
-    return compression, p.stops.force(compression), x.actuator_force, power, x.actuator_energy
+    stop = 0.0 if -p.rebound_travel <= compression <= p.bump_travel else p.stops.force(compression)
+    power = p.actuator.power(x.actuator_force, u.hub_vz - x.vz_unsprung) if p.actuator_force_max > 0.0 else 0.0
+    return compression, stop, x.actuator_force, power, x.actuator_energy
 
 
 def assembled_outputs(x: WheelState, fz: float, patch: Contact, tr: Traction, fx_w: float, fy_w: float, steer: float,

@@ -71,11 +71,11 @@ def _linear_oscillator_step(z0: float, w0: float, k: float, c: float, m: float, 
 class _VerticalMotion:
     """The unsprung mass under held hub inputs ``u``: linear within a contact mode (ground contact or
     lifted), each mode integrated exactly, the mode being the one consistent with the load at the
-    end of the step. A step that ends beyond a stop is taken again by :class:`_ElementMotion`
+    end of the step. A step that begins or ends beyond a stop is taken again by :class:`_ElementMotion`
     (the oscillator's periods, >= 0.2 s, are far longer than a communication step: a step does not
-    cross the travel and come back)."""
+    cross the travel and come back within itself)."""
 
-    __slots__ = ("p", "u", "terrain_z", "modes", "c", "m", "stops", "_elements")
+    __slots__ = ("p", "u", "terrain_z", "modes", "c", "m", "lowest", "highest", "_elements")
 
     def __init__(self, p: WheelUnitParams, u: WheelInputs) -> None:
         m = self.m = p.unsprung_mass
@@ -90,7 +90,8 @@ class _VerticalMotion:
         self.u = u
         self.terrain_z = u.terrain_z
         self.modes = ((k_s, base - p.sprung_load - m * g_z), (k_s + p.radial_stiffness, f_contact))  # (k, f), lifted and in contact
-        self.stops = p.stops
+        self.lowest = u.hub_z - p.rebound_travel  # the unsprung heights of the stops
+        self.highest = u.hub_z + p.bump_travel
         self._elements: _ElementMotion | None = None
 
     def step(self, z0: float, w0: float, h: float, actuator: float = 0.0) -> tuple[float, float]:
@@ -102,8 +103,7 @@ class _VerticalMotion:
             z_alt, w_alt = self._solve(not start_contact, z0, w0, h, actuator)
             if (wheel_load(p, terrain_z, z_alt) > 0.0) != start_contact:
                 z1, w1 = z_alt, w_alt
-        stops = self.stops
-        if stops.penetration(z1 - self.u.hub_z) or stops.penetration(z0 - self.u.hub_z):
+        if not (self.lowest <= z1 <= self.highest and self.lowest <= z0 <= self.highest):
             if self._elements is None:
                 self._elements = _ElementMotion(p, self.u)
             return self._elements.step(z0, w0, h, actuator)
@@ -189,7 +189,7 @@ class _ElementMotion:
                      actuator: float) -> tuple[float, float]:
         k, c, f = self._linear_law(z, piece, in_contact, actuator)
         m = self.m
-        if k > 0.0:
+        if k != 0.0:  # (k < 0, a runaway, too: the propagator's roots are then real)
             return _linear_oscillator_step(z, w, k, c, m, f, dt)
         if c > 0.0:  # no spring: the damper relaxes w to f / c
             w_end = f / c
@@ -378,14 +378,18 @@ def advance(
     state = list(x[:3])  # z_u, vz_u, omega
     cache = [patch]  # a steady roll keeps the load, and with it the contact patch, unchanged
     vertical = vertical_motion(p, u)
-    actuator = _ActuatorMotion(p, u, x)
+    actuator = _ActuatorMotion(p, u, x) if p.actuator_force_max > 0.0 else None
     sinks_with_slip = p.slip_sinkage != "none" and p.soil_model == "thesis"
 
     def attempt(dt: float):
         z_u, vz_u, omega = state
         gdt = _GAMMA * dt
-        z_g, _ = vertical.step(z_u, vz_u, gdt, actuator.mean(gdt))
-        z_1, vz_1 = vertical.step(z_u, vz_u, dt, actuator.mean(dt))
+        if actuator is None:
+            z_g, _ = vertical.step(z_u, vz_u, gdt)
+            z_1, vz_1 = vertical.step(z_u, vz_u, dt)
+        else:
+            z_g, _ = vertical.step(z_u, vz_u, gdt, actuator.mean(gdt))
+            z_1, vz_1 = vertical.step(z_u, vz_u, dt, actuator.mean(dt))
         load_g = wheel_load(p, u.terrain_z, z_g)
         load_1 = wheel_load(p, u.terrain_z, z_1)
         # with slip sinkage the contact takes the slip at the substep's start (model §12)
@@ -414,13 +418,16 @@ def advance(
             ratio = min(ratio, abs(omega_1 - omega_be) / scale)
 
         def commit() -> None:
-            actuator.advance(dt, vz_u, vz_1)
+            if actuator is not None:
+                actuator.advance(dt, vz_u, vz_1)
             state[:] = (z_1, vz_1, omega_1)
             elapsed[0] += dt
 
         return ratio, commit
 
     hint = _substeps(h, substep, p.max_substep, attempt)
+    if actuator is None:
+        return StepResult(WheelState(*state), hint, cache[0])
     return StepResult(WheelState(*state, 0.0, 0.0, 0.0, *actuator.state), hint, cache[0])
 
 
@@ -431,7 +438,7 @@ class _ActuatorMotion:
     __slots__ = ("actuator", "command", "hub_vz", "force", "energy")
 
     def __init__(self, p: WheelUnitParams, u: WheelInputs, x: WheelState) -> None:
-        self.actuator = p.actuator if p.actuator.fitted else None
+        self.actuator = p.actuator
         self.command = u.actuator_command
         self.hub_vz = u.hub_vz
         self.force = x.actuator_force
@@ -439,13 +446,11 @@ class _ActuatorMotion:
 
     def mean(self, dt: float) -> float:
         """The mean force [N] over the next ``dt`` [s]."""
-        return 0.0 if self.actuator is None else self.actuator.mean(self.force, self.command, dt)
+        return self.actuator.mean(self.force, self.command, dt)
 
     def advance(self, dt: float, vz_start: float, vz_end: float) -> None:
         """Over a substep ``dt`` [s] in which the unsprung mass' speed went from ``vz_start`` to ``vz_end`` [m/s]."""
         actuator = self.actuator
-        if actuator is None:
-            return
         force = actuator.after(self.force, self.command, dt)
         self.energy += 0.5 * dt * (actuator.power(self.force, self.hub_vz - vz_start) + actuator.power(force, self.hub_vz - vz_end))
         self.force = force
@@ -547,11 +552,11 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
     state = list(x[:6])  # z_u, vz_u, omega, shear_x, shear_y, sigma
     cache = [patch]
     vertical = vertical_motion(p, u)
-    actuator = _ActuatorMotion(p, u, x)
+    actuator = _ActuatorMotion(p, u, x) if p.actuator_force_max > 0.0 else None
 
     def attempt(dt: float):
         z_u, vz_u = state[_Z], state[_VZ]
-        z_1, vz_1 = vertical.step(z_u, vz_u, dt, actuator.mean(dt))
+        z_1, vz_1 = vertical.step(z_u, vz_u, dt, 0.0 if actuator is None else actuator.mean(dt))
         load_0 = wheel_load(p, u.terrain_z, z_u)
         patch = cache[0]
         if patch is None or patch.wheel_load != load_0:
@@ -571,11 +576,12 @@ def _advance_transient(p: WheelUnitParams, x: WheelState, u: WheelInputs, h: flo
 
         def commit() -> None:
             sigma_1 = resistance_direction(state[_SIGMA], v_xw, 0.5 * (patch.contact_length + patch_1.contact_length), dt)
-            actuator.advance(dt, vz_u, vz_1)
+            if actuator is not None:
+                actuator.advance(dt, vz_u, vz_1)
             state[:] = [z_1, vz_1, *y_1, sigma_1]
             cache[0] = patch_1
 
         return ratio, commit
 
     hint = _substeps(h, substep, p.max_substep, attempt)
-    return StepResult(WheelState(*state, *actuator.state), hint, cache[0])
+    return StepResult(WheelState(*state, *(() if actuator is None else actuator.state)), hint, cache[0])

@@ -123,7 +123,7 @@ class WheelUnitParams:
     def actuator(self) -> Actuator:
         return Actuator(self.actuator_force_max, self.actuator_lag, self.actuator_efficiency, self.actuator_idle_power)
 
-    @property
+    @cached_property
     def linear_suspension(self) -> bool:
         """Spring and damper both linear (the stops aside): the unsprung mass moves exactly as a linear oscillator
         within the travel."""
