@@ -230,7 +230,7 @@ class _ElementMotion:
 
 def vertical_motion(p: WheelUnitParams, u: WheelInputs) -> _VerticalMotion | _ElementMotion:
     """The unsprung mass's integrator over a step with the inputs ``u`` held: exact for linear elements
-    within the travel, Runge–Kutta substeps otherwise."""
+    within the travel, exact per piece of the tables otherwise, the stops linearised over short substeps."""
     return _VerticalMotion(p, u) if p.linear_suspension else _ElementMotion(p, u)
 
 
