@@ -109,7 +109,7 @@ def test_a_wheel_count_beyond_the_units_capacity(tmp_path, fmus_env, capsys):
 
 
 def test_a_failed_run_still_has_its_key_figures(tmp_path, fmus_env):
-    f = _scenario(tmp_path, '\n[units.wheel2.parameters]\nsuspension_stiffness = -5e5\n', duration=3.0)
+    f = _scenario(tmp_path, '\n[units.wheel2.parameters]\nsuspension_stiffness = -5e5\nstop_stiffness = 0.0\n', duration=3.0)
     assert main(["run", str(f), "--out", str(tmp_path / "out"), "--quiet"]) == 1
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["key_figures"]["duration"] > 0

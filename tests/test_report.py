@@ -108,7 +108,7 @@ def test_broken_run_folders_still_get_a_page(run_folder, tmp_path):
 def test_a_failed_run_reports_why(fmu_dir, tmp_path, monkeypatch):
     monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
     f = tmp_path / "s.toml"
-    f.write_text(short_turn(3.0) + "\n[units.wheel2.parameters]\nsuspension_stiffness = -5e5\n")
+    f.write_text(short_turn(3.0) + "\n[units.wheel2.parameters]\nsuspension_stiffness = -5e5\nstop_stiffness = 0.0\n")
     assert main(["run", str(f), "--out", str(tmp_path / "out"), "--quiet"]) == 1
     text = (tmp_path / "out" / REPORT).read_text()
     assert "class='status failed'" in text and "The run stopped: " in text and "beyond the physical bound" in text

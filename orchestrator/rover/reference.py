@@ -468,8 +468,7 @@ def simulate_wheel_reference(
         return list(wheel.derivative(params, wheel.unpacked_state(params, y.tolist()), inputs))
 
     t_eval = np.asarray(times, dtype=float)
-    size = wheel.state_size(params)
-    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), list(initial_state)[:size], method="Radau", t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), wheel.packed_state(params, initial_state), method="Radau", t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"wheel reference failed: {sol.message}")
     rows = [wheel.outputs(params, wheel.unpacked_state(params, y), inputs) for y in sol.y.T.tolist()]
