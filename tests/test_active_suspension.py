@@ -138,6 +138,7 @@ def slope_runs(tmp_path_factory, fmu_dir):
     return runs
 
 
+@pytest.mark.slow
 def test_levelling_holds_the_cabin_level_on_the_cross_slope_inside_the_travel(slope_runs):
     result, figures = slope_runs["levelling"]
     passive = slope_runs["passive"][1]
@@ -153,6 +154,7 @@ def test_levelling_holds_the_cabin_level_on_the_cross_slope_inside_the_travel(sl
     assert abs(result["wheel1.wheel_load"][-1] - result["wheel2.wheel_load"][-1]) < 0.02 * result["wheel1.wheel_load"][-1]
 
 
+@pytest.mark.slow
 def test_levelling_co_simulated_agrees_with_the_reference(slope_runs):
     cosim, figures = slope_runs["levelling"]
     ref, ref_figures = slope_runs["reference"]

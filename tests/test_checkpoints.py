@@ -52,6 +52,7 @@ def _checkpoint_time(folder: Path) -> float:
         return -1.0
 
 
+@pytest.mark.slow
 def test_a_run_killed_with_sigkill_resumes_to_byte_identical_results(tmp_path, fmu_dir):
     scenario = tmp_path / "ride.toml"
     scenario.write_text(RIDE)

@@ -19,7 +19,7 @@ from .third_party.c_wheel import FMI3_PORT_MAP, PORT_MAP, build_c_wheel, build_f
 MANEUVERS = ("accel_coast", "front_steer", "double_steer", "motor_loss")
 
 
-@pytest.mark.parametrize("n", [6, 8])
+@pytest.mark.parametrize("n", [6, pytest.param(8, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("name", MANEUVERS)
 def test_cosimulation_agrees_with_the_reference(fmu_dir, name, n):
     result = cosim(name, n, fmu_dir)

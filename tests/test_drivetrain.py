@@ -170,6 +170,7 @@ def test_the_steady_climb_equals_the_static_analysis(climb):
         assert float(last[f"motor{i}.motor_speed"]) == pytest.approx(point.motor_speed[i - 1], rel=0.01)
 
 
+@pytest.mark.slow
 def test_beyond_the_envelope_the_rover_slows_to_the_envelopes_speed(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
     motor = Motor(max_power=1200.0)
@@ -241,6 +242,7 @@ def test_check_knows_the_motor_and_battery_contracts(fmu_dir, capsys):
         assert f"every {kind} port of model §13" in checks["port contract"]["reason"]
 
 
+@pytest.mark.slow
 def test_the_cosimulation_equals_the_monolithic_reference_with_motors_battery_and_traction_control(tmp_path, fmu_dir, monkeypatch):
     """6 s of the 8 deg climb at 5 km/h with the default drivetrain, traction control at a slip target of 0.3
     (below the 0.48 the front wheels need: the control holds them there) and the rear-left motor seizing at

@@ -40,6 +40,7 @@ def workspace(tmp_path, fmu_dir, monkeypatch):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_the_readme_python_blocks_run(workspace, capsys):
     blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.DOTALL)
     assert len(blocks) >= 4, "the README's Python examples"

@@ -33,6 +33,7 @@ def test_skid_steering_holds_the_commanded_yaw_rate(fmu_dir, tmp_path):
     assert math.degrees(r["chassis.yaw"][-1]) == pytest.approx(3.0 * 18.0, abs=0.5)
 
 
+@pytest.mark.slow
 def test_slalom_path_is_followed_within_a_third_of_a_metre(fmu_dir, tmp_path):
     outcome, r = run_named("slalom_path", tmp_path / "run", fmu_dir)
     figures = outcome.summary["key_figures"]

@@ -125,6 +125,7 @@ def test_no_report_and_the_report_command(fmu_dir, tmp_path, monkeypatch, capsys
     assert run_report(tmp_path / "out").name == REPORT
 
 
+@pytest.mark.slow
 def test_the_study_report_sorts_filters_and_links(fmu_dir, tmp_path, monkeypatch):
     from .test_study import _small
 

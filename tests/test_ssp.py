@@ -21,6 +21,7 @@ from .third_party.toy_units import build_toy_units, exact_solution
 TOY = {"m1": 1.0, "m2": 2.0, "k0": 20.0, "k": 50.0, "c": 2.0, "x1": 0.1}
 
 
+@pytest.mark.slow
 def test_our_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch):
     monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
     scenario_file = tmp_path / "short_turn.toml"
@@ -45,6 +46,7 @@ def test_our_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch
     assert (tmp_path / "scenario_fixed" / "results.csv").read_text() == (tmp_path / "ssp_fixed" / "results.csv").read_text()
 
 
+@pytest.mark.slow
 def test_a_terrain_and_speed_hold_export_runs_back_to_the_same_results(fmu_dir, tmp_path, monkeypatch):
     """The terrain unit, its String surface, the speed hold and the connections' own predictors travel in the archive."""
     monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))

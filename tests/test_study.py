@@ -69,6 +69,7 @@ def test_a_sweep_case_equals_the_same_case_run_alone(small_run, fmu_dir):
     assert (tmp / "alone" / "results.csv").read_bytes() == (folder / "run" / "results.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_the_thesis_comparison_study(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.setenv("ROVER_COSIM_FMUS", str(fmu_dir))
     assert main(["sweep", str(STUDIES / "thesis_comparison.toml"), "--out", str(tmp_path / "cmp"), "--workers", "2", "--quiet"]) == 0

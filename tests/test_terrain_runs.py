@@ -74,6 +74,7 @@ def _against_reference(name: str, fmu_dir: Path, tmp_path: Path, limit: float = 
     return errors
 
 
+@pytest.mark.slow
 def test_step_obstacle_against_the_reference(fmu_dir, tmp_path):
     _against_reference("step_obstacle", fmu_dir, tmp_path)
     outcome, r = run_named("step_obstacle", tmp_path / "again", fmu_dir)

@@ -131,6 +131,7 @@ def crater_runs(tmp_path_factory, fmu_dir) -> dict[str, Path]:
     return outs
 
 
+@pytest.mark.slow
 def test_on_the_crater_field_every_wheel_on_the_ground_stays_below_the_target(crater_runs):
     slip, load, vx = _wheel_arrays(crater_runs["on"])
     on_ground = load > 0.0
@@ -140,11 +141,13 @@ def test_on_the_crater_field_every_wheel_on_the_ground_stays_below_the_target(cr
     assert np.min(vx) > 1.0
 
 
+@pytest.mark.slow
 def test_without_traction_control_the_same_wheels_spin_far_past_it(crater_runs):
     slip, load, _ = _wheel_arrays(crater_runs["off"])
     assert np.max(slip[load > 0.0]) > 0.6  # 0.78
 
 
+@pytest.mark.slow
 def test_a_drivetrain_run_draws_the_battery_the_motors_and_the_power_on_the_map(crater_runs):
     figures = crater_runs["on"] / "figures"
     for name in ("battery.png", "motor_power.png", "power_map.png"):
@@ -158,6 +161,7 @@ def _hill_start(tmp: Path, name: str, duration: float, driver: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_the_target_is_the_users_trade_on_a_hill_start(tmp_path, fmu_dir, monkeypatch):
     """On 6 deg the wheels need s = 0.27-0.36 to climb steadily (static --grade), and without the control the
     front wheels spin to 0.93 while the rover starts: a target of 0.4 holds every wheel there and the rover

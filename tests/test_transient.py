@@ -99,12 +99,14 @@ def _creep_per_minute(r: RunResult, settled: float) -> float:
     return abs(r["chassis.X"][-1] - r["chassis.X"][i]) * 60.0 / (r.time[-1] - r.time[i])
 
 
+@pytest.mark.slow
 def test_parked_on_a_grade_the_rover_holds(fmu_dir, tmp_path):
     outcome, r = _run("park_on_grade", tmp_path, fmu_dir)
     assert _creep_per_minute(r, 10.0) < 1e-3  # less than 1 mm per minute once settled
     assert np.max(np.abs(r["chassis.X"])) < 1e-3
 
 
+@pytest.mark.slow
 def test_stalled_rover_stays_stalled(fmu_dir, tmp_path):
     outcome, r = _run("stall", tmp_path, fmu_dir)
     assert outcome.summary["motion"] == "stalled"
