@@ -158,7 +158,7 @@ class KeyFigures:
         self._peak("stop_force", float(np.abs(rows[:, [stop for _, _, stop in self._travel]]).max()))
         for i, compression, _ in self._travel:
             self._peak(f"bump_used{i}", float(rows[:, compression].max()))
-            self._peak(f"rebound_used{i}", float(-rows[:, compression].min()))
+            self._peak(f"rebound_used{i}", float(0.0 - rows[:, compression].min()))  # 0.0, not -0.0, where none was used
         if self._seat_az and len(t) > 1:
             jerk = np.diff(rows[:, self._seat_az], axis=0) / np.diff(t)[:, None]
             self._peak("seat_jerk", float(np.abs(jerk).max()))
