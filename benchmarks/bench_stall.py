@@ -42,7 +42,7 @@ def row(label: str, wall: float, duration: float, steps, r: RunResult, name: str
 def scenario_run(name: str, slip_model: str | None, step_control: str | None = None) -> None:
     scenario = load_scenario(SCENARIOS / f"{name}.toml", slip_model=slip_model, step_control=step_control)
     with tempfile.TemporaryDirectory() as out:
-        outcome = run_scenario(scenario, out, progress=False, figures=False, log=lambda *a: None)
+        outcome = run_scenario(scenario, out, progress=False, figures="none", log=lambda *a: None)
         r = RunResult.from_file(Path(out) / "results.csv")
     label = f"{name} {slip_model or 'steady'}" + (f" {step_control}" if step_control else "")
     row(label, outcome.summary["wall_time_s"], scenario.duration, outcome.summary.get("steps"), r, name)

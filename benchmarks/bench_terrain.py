@@ -71,7 +71,7 @@ def scenario_runs(names: list[tuple[str, str | None]]) -> None:
         slip = model if model in ("steady", "transient") else None
         scenario = load_scenario(SCENARIOS / f"{name}.toml", slip_model=slip, soil_model="wong_reece" if model == "wong_reece" else None)
         with tempfile.TemporaryDirectory() as out:
-            outcome = run_scenario(scenario, out, progress=False, figures=False, log=lambda *a: None)
+            outcome = run_scenario(scenario, out, progress=False, figures="none", log=lambda *a: None)
         print(f"  {name:<16} {model or 'steady':<10} {outcome.summary['real_time_factor']:6.1f}"
               f"   ({outcome.summary['wall_time_s']:.1f} s for {scenario.duration:g} s, motion: {outcome.summary['motion']})")
 

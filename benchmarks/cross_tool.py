@@ -73,7 +73,7 @@ def main() -> None:
         scenario = load_scenario(ROOT / "scenarios" / "front_steer.toml", n_wheels=n)
         ssp = export_ssp(scenario, out / f"front_steer_{n}w.ssp", fmu_dir=fmu_dir)
         t0 = time.perf_counter()
-        outcome = run_scenario(scenario, out / f"ours_{n}w", fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None)
+        outcome = run_scenario(scenario, out / f"ours_{n}w", fmu_dir=fmu_dir, progress=False, figures="none", log=lambda *a: None)
         wall = time.perf_counter() - t0
         rows.append(("rover-cosim (ours)", version("rover-cosim"),
                      f"front_steer, {n} wheels, 30 s, default step control ({outcome.summary['steps']} steps)", "the reference row",

@@ -301,7 +301,7 @@ def _rover(points: list[MeasuredPoint]) -> str:
             torque = {"inputs.torque.unit": "N.m", "inputs.torque.values": [v * t_min for v in data["inputs"]["torque"]["values"]]}
             for name, overrides in (("thesis", {}), ("calibrated FJS-1", {**soil_keys, **{f"wheel.{k}": v for k, v in lunar.items()}})):
                 scenario = api.load(file, overrides={**torque, **overrides})
-                run = api.run(scenario, Path(tmp) / f"{maneuver}_{len(overrides)}", figures=False)
+                run = api.run(scenario, Path(tmp) / f"{maneuver}_{len(overrides)}", figures="none")
                 figures = run.key_figures
                 cells = [_figure(figures.get(k)) for k in ROVER_FIGURES]
                 lines.append(f"| {maneuver} | {name}{'' if run.status == 'ok' else ' (' + run.status + ')'} | " + " | ".join(cells) + " |")

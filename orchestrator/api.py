@@ -56,12 +56,15 @@ def from_dict(data: Mapping[str, Any], *, file: str | Path = "<scenario>", overr
     return with_models(scenario, slip_model=slip_model, soil_model=soil_model)
 
 
-def run(scenario: Scenario, out: str | Path | None = None, *, reference: bool = False, figures: bool = True,
+def run(scenario: Scenario, out: str | Path | None = None, *, reference: bool = False, figures: str | bool = "key",
         progress: bool = False, report: bool = False, fmu_dir: str | Path | None = None) -> Run:
     """Run ``scenario`` into the folder ``out`` (default ``runs/<name>``): co-simulated, or its monolithic
-    ``reference``; ``figures`` draws the PNG figures, ``report`` writes ``report.html``. A failed run returns
+    ``reference``; ``figures`` the PNG figures drawn, as ``rover-cosim run --figures``: "key", "all" or "none"
+    (True and False: "all" and "none"); ``report`` writes ``report.html``. A failed run returns
     too, with ``status == "failed"``, its ``reason`` and every sample up to the failure."""
     folder = Path(out) if out is not None else Path("runs") / scenario.name
+    if isinstance(figures, bool):
+        figures = "all" if figures else "none"
     outcome = run_scenario(scenario, folder, reference=reference, fmu_dir=None if fmu_dir is None else Path(fmu_dir),
                            progress=progress, figures=figures, log=lambda *_: None)
     if report:

@@ -81,6 +81,6 @@ def run_named(name: str, out: Path, fmu_dir: Path, *, reference: bool = False, n
     from orchestrator.apps.runner import run_scenario
 
     scenario = dataclasses.replace(load_scenario(SCENARIO_DIR / f"{name}.toml", n_wheels=n_wheels), **changes)
-    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False, log=lambda *a: None)
+    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures="none", log=lambda *a: None)
     assert outcome.status == "ok", outcome.reason
     return outcome, RunResult.from_file(out / "results.csv")

@@ -150,7 +150,7 @@ def test_the_same_scenario_twice_gives_byte_identical_results(tmp_path, fmu_dir)
     f = tmp_path / "s.toml"
     f.write_text(SHORT)
     for name in ("a", "b"):
-        run_scenario(load_scenario(f), tmp_path / name, fmu_dir=fmu_dir, progress=False, figures=False)
+        run_scenario(load_scenario(f), tmp_path / name, fmu_dir=fmu_dir, progress=False, figures="none")
     assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
 
 

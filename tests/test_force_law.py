@@ -130,7 +130,7 @@ def _slow_stall(step_control: str):
 @pytest.mark.parametrize("step_control", ["fixed", "adaptive"])
 def test_a_stalled_steady_rover_creeps_at_its_equilibrium_without_oscillating(fmu_dir, tmp_path, step_control):
     # five motors at T_min against six wheels' resistances: sum F_x = R (5 - 6 tanh(v / v_eps)) = 0
-    outcome = run_scenario(_slow_stall(step_control), tmp_path, fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None)
+    outcome = run_scenario(_slow_stall(step_control), tmp_path, fmu_dir=fmu_dir, progress=False, figures="none", log=lambda *a: None)
     assert outcome.status == "ok", outcome.reason
     r = RunResult.from_file(tmp_path / "results.csv")
     late = r.time >= 2.0
@@ -151,7 +151,7 @@ def test_without_the_law_the_stalled_steady_rover_oscillates(fmu_dir):
 def test_the_stalled_steady_rover_creeps_as_its_reference_does(fmu_dir, tmp_path):
     scenario = _slow_stall("fixed")
     for out, reference in ((tmp_path / "cosim", False), (tmp_path / "reference", True)):
-        outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False, log=lambda *a: None)
+        outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, reference=reference, progress=False, figures="none", log=lambda *a: None)
         assert outcome.status == "ok", outcome.reason
     cosim, ref = (RunResult.from_file(tmp_path / d / "results.csv") for d in ("cosim", "reference"))
     late = cosim.time >= 1.0

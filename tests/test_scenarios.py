@@ -71,15 +71,34 @@ def test_run_writes_results_summary_and_figures(fmu_dir, tmp_path):
     result = RunResult.from_csv(out / "results.csv")
     assert len(result.time) == 41 and result.time[0] == 0.0
     assert np.array_equal(result["chassis.X"], outcome.result["chassis.X"])
-    expected = {"trajectory", "velocity", "acceleration", "pitch", "roll", "yaw", "wheel_load", "sinkage", "Fx_wheel", "Fy_wheel", "slip",
-                "slip_angle", "traction", "omega", "inputs", "step_size"}
-    assert {p.stem for p in (out / "figures").glob("*.png")} == expected
+    assert {p.stem for p in (out / "figures").glob("*.png")} == {"trajectory", "velocity", "yaw", "wheel_load", "slip", "inputs"}
+
+
+@pytest.mark.parametrize("figures, expected", [
+    ("all", {"trajectory", "velocity", "acceleration", "pitch", "roll", "yaw", "wheel_load", "sinkage", "Fx_wheel", "Fy_wheel", "slip",
+             "slip_angle", "traction", "omega", "inputs", "step_size"}),
+    ("none", set()),
+])
+def test_run_draws_every_figure_or_none_when_asked(fmu_dir, tmp_path, figures, expected):
+    f = tmp_path / "short.toml"
+    f.write_text(SHORT)
+    outcome = run_scenario(load_scenario(f), tmp_path / "out", fmu_dir=fmu_dir, progress=False, figures=figures)
+    assert outcome.status == "ok" and (tmp_path / "out" / "results.csv").is_file()
+    assert {p.stem for p in (tmp_path / "out" / "figures").glob("*.png")} == expected
+
+
+def test_an_unknown_figure_choice_is_refused_before_the_run(tmp_path):
+    f = tmp_path / "short.toml"
+    f.write_text(SHORT)
+    with pytest.raises(ValueError, match="figures: expected one of key, all, none, got 'some'"):
+        run_scenario(load_scenario(f), tmp_path / "out", progress=False, figures="some")
+    assert not (tmp_path / "out").exists()
 
 
 def test_reference_option(tmp_path):
     f = tmp_path / "short.toml"
     f.write_text(SHORT)
-    outcome = run_scenario(load_scenario(f), tmp_path / "ref", reference=True, progress=False, figures=False)
+    outcome = run_scenario(load_scenario(f), tmp_path / "ref", reference=True, progress=False, figures="none")
     assert outcome.summary["solver"] == "reference" and outcome.status == "ok"
     assert RunResult.from_csv(tmp_path / "ref" / "results.csv").time[-1] == pytest.approx(2.0)
 
@@ -88,7 +107,7 @@ def test_compare_overlays_runs(fmu_dir, tmp_path, capsys):
     f = tmp_path / "short.toml"
     f.write_text(SHORT)
     for n in (6, 8):
-        run_scenario(load_scenario(f, n_wheels=n), tmp_path / f"r{n}", fmu_dir=fmu_dir, progress=False, figures=False)
+        run_scenario(load_scenario(f, n_wheels=n), tmp_path / f"r{n}", fmu_dir=fmu_dir, progress=False, figures="none")
     assert main(["compare", str(tmp_path / "r6"), str(tmp_path / "r8"), "--out", str(tmp_path / "cmp")]) == 0
     table = capsys.readouterr().out
     assert "short_turn (6 wheels)" in table and "short_turn (8 wheels)" in table and "distance_travelled" in table

@@ -75,7 +75,7 @@ def test_ackermann_rover_turns_on_its_kinematic_radius_and_parallel_steering_doe
             "run": {"duration": 50.0, "output_interval": 0.05}, "soil": STIFF_GROUND if soil_name == "stiff" else {},
             "inputs": {"speed": {"times": [0.0], "values_kmh": [2.0]}, "steer": {"times": [0.0], "values_deg": [20.0]}}}
     scenario = scenario_from_data(data, Path(tmp_path / "turn.toml"))
-    outcome = run_scenario(scenario, tmp_path / "run", fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None)
+    outcome = run_scenario(scenario, tmp_path / "run", fmu_dir=fmu_dir, progress=False, figures="none", log=lambda *a: None)
     assert outcome.status == "ok"
     # parallel front steering's own kinematic radius, were it to roll without scrubbing, is the bicycle's: Ackermann's
     kinematic = turning_radius("ackermann", math.radians(20.0), scenario.rover().positions())

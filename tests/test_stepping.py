@@ -189,7 +189,7 @@ def test_a_run_reports_its_steps_and_draws_them(tmp_path, fmu_dir, monkeypatch):
     f = tmp_path / "s.toml"
     f.write_text(short_turn(2.0))
     out = tmp_path / "out"
-    assert main(["run", str(f), "--out", str(out), "--quiet", "--no-report", "--step-control", "adaptive"]) == 0
+    assert main(["run", str(f), "--out", str(out), "--quiet", "--no-report", "--step-control", "adaptive", "--figures", "all"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] < 2.0 / 0.005
     assert summary["rejected_steps"] >= 0 and 1e-4 <= summary["min_step_used"] <= summary["max_step_used"] <= 0.05

@@ -64,7 +64,7 @@ def test_a_sweep_case_equals_the_same_case_run_alone(small_run, fmu_dir):
     _, rows, tmp = small_run
     case = next(r for r in rows if r["status"] == "ok")
     folder = tmp / "out" / "cases" / case["case"]
-    alone = run_scenario(load_scenario(folder / "scenario.toml"), tmp / "alone", fmu_dir=fmu_dir, progress=False, figures=False)
+    alone = run_scenario(load_scenario(folder / "scenario.toml"), tmp / "alone", fmu_dir=fmu_dir, progress=False, figures="none")
     assert alone.status == "ok"
     assert (tmp / "alone" / "results.csv").read_bytes() == (folder / "run" / "results.csv").read_bytes()
 

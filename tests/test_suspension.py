@@ -130,7 +130,7 @@ def test_passive_controller_gives_the_run_without_it(fmu_dir, tmp_path):
     runs = {}
     for label, suspension in (("controller", {"law": "passive"}), ("none", None)):
         out = tmp_path / label
-        outcome = run_scenario(dataclasses.replace(scenario, suspension=suspension), out, fmu_dir=fmu_dir, progress=False, figures=False,
+        outcome = run_scenario(dataclasses.replace(scenario, suspension=suspension), out, fmu_dir=fmu_dir, progress=False, figures="none",
                                log=lambda *a: None)
         assert outcome.status == "ok", outcome.reason
         runs[label] = RunResult.from_file(out / "results.csv")
@@ -147,7 +147,7 @@ def test_seat_acceleration_is_the_second_derivative_of_its_motion(fmu_dir, tmp_p
     point's recorded motion (z - x theta + y phi vertically), to the differencing error."""
     scenario = dataclasses.replace(load_scenario(SCENARIOS / "rough_ride.toml"), duration=6.0, suspension=None)
     out = tmp_path / "run"
-    assert run_scenario(scenario, out, fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None).status == "ok"
+    assert run_scenario(scenario, out, fmu_dir=fmu_dir, progress=False, figures="none", log=lambda *a: None).status == "ok"
     r = RunResult.from_file(out / "results.csv")
     x, y, _ = scenario.seats[0]
     height = r["chassis.z"] - x * r["chassis.pitch"] + y * r["chassis.roll"]

@@ -110,7 +110,7 @@ def test_soil_map_gives_each_wheel_the_soil_under_it(fmu_dir, tmp_path):
     scenario = load_scenario(f)
     runs = {}
     for label, reference in (("cosim", False), ("reference", True)):
-        outcome = run_scenario(scenario, tmp_path / label, fmu_dir=fmu_dir, reference=reference, progress=False, figures=False,
+        outcome = run_scenario(scenario, tmp_path / label, fmu_dir=fmu_dir, reference=reference, progress=False, figures="none",
                                log=lambda *a: None)
         assert outcome.status == "ok", outcome.reason
         runs[label] = RunResult.from_file(tmp_path / label / "results.csv")
@@ -132,7 +132,7 @@ def test_beyond_the_soil_limit_the_rover_stalls_and_says_so(fmu_dir, tmp_path):
     scenario = load_scenario(SCENARIOS / "grade_climb.toml")
     data = dataclasses.replace(scenario, duration=15.0)
     steep = Terrain.from_dict({"components": [{"kind": "plane", "grade": math.radians(30.0), "direction": 0.0, "origin": [0.0, 0.0]}]})
-    outcome = run_scenario(dataclasses.replace(data, terrain=steep), tmp_path, fmu_dir=fmu_dir, progress=False, figures=False,
+    outcome = run_scenario(dataclasses.replace(data, terrain=steep), tmp_path, fmu_dir=fmu_dir, progress=False, figures="none",
                            log=lambda *a: None)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert outcome.status == "ok" and summary["motion"].startswith(("stalled", "sliding back"))

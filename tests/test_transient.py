@@ -88,7 +88,7 @@ def test_transient_unit_against_its_monolithic_solution(h):
 
 def _run(name: str, out: Path, fmu_dir: Path, slip_model: str = "transient", n_wheels: int | None = None, **changes):
     scenario = dataclasses.replace(load_scenario(SCENARIOS / f"{name}.toml", slip_model=slip_model, n_wheels=n_wheels), **changes)
-    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, progress=False, figures=False, log=lambda *a: None)
+    outcome = run_scenario(scenario, out, fmu_dir=fmu_dir, progress=False, figures="none", log=lambda *a: None)
     assert outcome.status == "ok", outcome.reason
     return outcome, RunResult.from_file(out / "results.csv")
 
@@ -127,7 +127,7 @@ def test_thesis_maneuvers_with_the_transient_model(name, n, fmu_dir, tmp_path):
     _, steady = _run(name, tmp_path / "steady", fmu_dir, slip_model="steady", n_wheels=n, step_control=None)
     _, transient = _run(name, tmp_path / "transient", fmu_dir, n_wheels=n)
     scenario = load_scenario(SCENARIOS / f"{name}.toml", slip_model="transient", n_wheels=n)
-    reference = run_scenario(scenario, tmp_path / "reference", reference=True, progress=False, figures=False, log=lambda *a: None)
+    reference = run_scenario(scenario, tmp_path / "reference", reference=True, progress=False, figures="none", log=lambda *a: None)
     assert reference.status == "ok"
     ref = RunResult.from_file(tmp_path / "reference" / "results.csv")
 

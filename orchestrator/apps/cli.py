@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..cosim import ConfigurationError
 from ..fmi import FmuError
+from ..rover.figure_sets import FIGURE_CHOICES
 from ..ssp import SspError
 from .scenario import ScenarioError
 
@@ -117,7 +118,7 @@ def _run(args: argparse.Namespace) -> int:
                                 ("--stop", args.stop), ("--loops", args.loops)) if v not in (None, False)]
         if given:
             raise ValueError(f"--resume continues a run as it was started: drop {', '.join(given)}")
-        outcome = resume_run(Path(args.resume), progress=not args.quiet)
+        outcome = resume_run(Path(args.resume), progress=not args.quiet, figures=args.figures)
         _report_run(args, Path(args.resume))
         print_summary(outcome)
         return _exit_code(outcome)
@@ -128,7 +129,7 @@ def _run(args: argparse.Namespace) -> int:
             raise ValueError(f"{args.scenario}: --wheels, --reference, --animate, --slip-model and --soil-model "
                              "apply to scenario files, not to an SSP archive")
         out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
-        outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet,
+        outcome = run_ssp(Path(args.scenario), out, stop_time=args.stop, step_size=args.step, progress=not args.quiet, figures=args.figures,
                           step_control=args.step_control, tolerance=args.tolerance, loops=args.loops or "auto")
         _report_run(args, out)
         print_summary(outcome)
@@ -143,7 +144,8 @@ def _run(args: argparse.Namespace) -> int:
         scenario = with_checkpoints(scenario, args.checkpoint_every)
     out = Path(args.out) if args.out else Path("runs") / (scenario.name + (f"_{args.wheels}w" if args.wheels else ""))
     try:
-        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force, animate=args.animate)
+        outcome = run_scenario(scenario, out, reference=args.reference, progress=not args.quiet, force=args.force, animate=args.animate,
+                               figures=args.figures)
     except (ConfigurationError, FmuError) as exc:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
@@ -331,6 +333,10 @@ def _add_run(sub) -> None:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.add_argument("--no-report", action="store_true", help="no report.html")
+    run.add_argument("--figures", choices=FIGURE_CHOICES, default="key",
+                     help="figures/ to draw: key (default: trajectory, velocity, yaw, wheel loads, slip, inputs and every figure"
+                          " of the run's kind: terrain, steering, ride, drivetrain, suspension), all (also acceleration, pitch, roll,"
+                          " sinkage, forces, slip angle, traction, spin, step size) or none (results and summary only)")
     run.add_argument("--checkpoint-every", type=float, metavar="SECONDS",
                      help="write RUN/checkpoint.pkl every SECONDS of simulated time ([run] checkpoint_interval), for --resume")
     run.add_argument("--resume", metavar="RUN_DIR", help="continue the killed run in RUN_DIR from its last checkpoint")

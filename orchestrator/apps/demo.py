@@ -63,7 +63,8 @@ def run_demo(out: Path, *, progress: bool = True, report: bool = True, log: Call
     for item in RUNS:
         scenario = load_scenario(SCENARIO_DIR / f"{item.scenario}.toml", overrides=item.overrides)
         log(f"== {item.folder}: {item.note or scenario.description}")
-        outcome = run_scenario(scenario, out / item.folder, progress=progress, animate=item.animate)
+        # every figure: the demo is where the thesis' Chapter 5 figures (pitch, roll, sinkage, forces...) come from
+        outcome = run_scenario(scenario, out / item.folder, progress=progress, animate=item.animate, figures="all")
         _report(report, out / item.folder)
         print_summary(outcome)
         lines.append((item.folder, f"{outcome.status}: {item.note or scenario.description or item.folder}"))

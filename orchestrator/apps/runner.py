@@ -19,6 +19,7 @@ from ..cosim.checkpoints import CheckpointError, read_checkpoint
 from ..cosim.run import MAX_STEPS
 from ..fmi import FmuCallError, FmuError
 from ..rover.drivetrain_figures import plot_drivetrain_run
+from ..rover.figure_sets import KEY_RUN_FIGURES, check_figure_choice
 from ..rover.figures import FIGURE_POINTS, plot_ride, plot_run, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures, motion
 from ..rover.reference import simulate_reference
@@ -83,9 +84,10 @@ def _json_default(value: Any) -> Any:
 
 
 def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = False, fmu_dir: Path | None = None, progress: bool = True,
-                 figures: bool = True, log=print, force: bool = False, animate: bool = False, resume: dict | None = None) -> RunOutcome:
+                 figures: str = "key", log=print, force: bool = False, animate: bool = False, resume: dict | None = None) -> RunOutcome:
     """Run ``scenario`` and write ``results.csv`` (or ``results.parquet``), ``summary.json`` and
-    ``figures/`` into ``out_dir``.
+    ``figures/`` into ``out_dir``: ``figures`` "key" (those a user looks at first), "all" or "none"
+    (:data:`~orchestrator.rover.figure_sets.FIGURE_CHOICES`).
 
     The samples are streamed to the file and held nowhere else: the key
     figures are accumulated as the run goes and the figures drawn from the
@@ -101,6 +103,7 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
     ``out_dir`` as it goes (removed when it completes); :func:`resume_run`
     continues it from there after a kill. ``resume`` is that checkpoint's data.
     """
+    check_figure_choice(figures)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if scenario.kind == "static":
@@ -113,7 +116,7 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     summary: dict[str, Any] = {"status": "running", "reason": None, "solver": "reference" if reference else "co-simulation",
                                "scenario": scenario.as_dict(), "versions": versions(), "step_size": scenario.step_size,
-                               "stop_time": scenario.duration}
+                               "stop_time": scenario.duration, "figures": figures}
     csv = out / f"results.{scenario.record_format}"
     system = scenario.system(fmu_dir)
     inputs = scenario.inputs(system.rover)
@@ -197,30 +200,32 @@ def _cosimulate(scenario: Scenario, system: SystemSpec, inputs, settings: RunSet
 
 
 def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult | None, outcome: RunOutcome, out: Path,
-                      figures: bool, animate: bool, log) -> None:
-    """The figures of a terrain, a steered, a suspension or a drivetrain run beside the common ones, and the animation."""
+                      figures: str, animate: bool, log) -> None:
+    """The figures of a terrain, a steered, a suspension or a drivetrain run beside the common ones (under ``figures``
+    "key" as under "all": they are what such a run is about), and the animation."""
+    draw = figures != "none"
     steered = scenario.path is not None or scenario.yaw_rate is not None or scenario.steering not in ("front", "double", "none")
     elements = any(has_suspension_elements(w) for w in system.rover.wheels)
     extra = scenario.terrain is not None or steered or scenario.suspension is not None or system.drivetrain is not None or elements
-    if result is None or len(result.time) <= 1 or not (figures and extra or animate):
+    if result is None or len(result.time) <= 1 or not (draw and extra or animate):
         return
     positions = system.rover.positions()
     title = f"{scenario.name} ({scenario.n_wheels} wheels)"
-    if figures and scenario.terrain is not None:
+    if draw and scenario.terrain is not None:
         plot_terrain_run(result, scenario.terrain, positions, out / "figures", title)
-    if figures and steered:
+    if draw and steered:
         plot_steering_run(result, positions, out / "figures", title, path=None if scenario.path is None else scenario.path.points)
-    if figures and scenario.suspension is not None:
+    if draw and scenario.suspension is not None:
         plot_ride(result, scenario.n_wheels, out / "figures", title, outcome.summary.get("key_figures"))
-    if figures and system.drivetrain is not None:
+    if draw and system.drivetrain is not None:
         plot_drivetrain_run(result, system.motored(), scenario.terrain, positions, out / "figures", title)
-    if figures and (elements or scenario.suspension is not None):
+    if draw and (elements or scenario.suspension is not None):
         plot_suspension_run(result, system.rover.wheels, system.rover.labels(), out / "figures", title, scenario.settling_time)
     if animate:
         log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
 
 
-def resume_run(run_dir: str | Path, *, progress: bool = True, figures: bool = True, log=print) -> RunOutcome:
+def resume_run(run_dir: str | Path, *, progress: bool = True, figures: str = "key", log=print) -> RunOutcome:
     """Continue the run in ``run_dir`` that was killed, from its last checkpoint: the same scenario,
     FMUs and settings; ``results.csv`` then ends as the uninterrupted run's would (byte for byte)."""
     folder = Path(run_dir)
@@ -234,8 +239,8 @@ def resume_run(run_dir: str | Path, *, progress: bool = True, figures: bool = Tr
 
 
 def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status: str, reason: str | None, duration: float,
-            figures: bool, n_wheels: int | None) -> RunOutcome:
-    """Complete and write the summary, draw the figures of a rover run."""
+            figures: str, n_wheels: int | None) -> RunOutcome:
+    """Complete and write the summary, draw the common ``figures`` of a rover run."""
     wall = summary["wall_time_s"]
     if "terminated_at" in summary and result is not None and len(result.time):
         duration = float(result.time[-1] - result.time[0])
@@ -246,19 +251,21 @@ def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status
         summary["motion"] = motion(summary.get("key_figures") or {})
         summary["recorded_until"] = float(result.time[-1]) if len(result.time) else None
     _write_json(out / "summary.json", summary)
-    if figures and n_wheels is not None and result is not None and len(result.time) > 1:
-        plot_run(result, n_wheels, out / "figures", title=f"{summary['scenario']['name']} ({n_wheels} wheels)")
+    if figures != "none" and n_wheels is not None and result is not None and len(result.time) > 1:
+        plot_run(result, n_wheels, out / "figures", title=f"{summary['scenario']['name']} ({n_wheels} wheels)",
+                 only=KEY_RUN_FIGURES if figures == "key" else None)
     return RunOutcome(out, status, reason, summary, result)
 
 
 def run_ssp(
     path: Path, out_dir: str | Path, *, stop_time: float | None = None, step_size: float | None = None, progress: bool = True,
-    figures: bool = True, step_control: str | None = None, tolerance: float | None = None, loops: str = "auto",
+    figures: str = "key", step_control: str | None = None, tolerance: float | None = None, loops: str = "auto",
 ) -> RunOutcome:
     """Run the SSP archive at ``path`` (its default experiment, coupling and step control unless
     ``stop_time``, ``step_size``, ``step_control`` ("fixed" or "adaptive") or ``tolerance`` say otherwise;
     ``loops``: what becomes of algebraic loops, :class:`~orchestrator.cosim.System`'s) and write
-    ``results.csv``, ``summary.json`` and, for a rover, ``figures/``."""
+    ``results.csv``, ``summary.json`` and, for a rover, ``figures/`` (``figures`` as :func:`run_scenario`'s)."""
+    check_figure_choice(figures)
     out = Path(out_dir)
     with read_ssp(path) as archive:
         stop = stop_time if stop_time is not None else archive.stop_time
@@ -280,6 +287,7 @@ def run_ssp(
             "status": "running", "reason": None, "solver": "co-simulation", "ssp": str(path),
             "scenario": {"name": archive.name, "file": str(path)}, "versions": versions(), "step_size": step, "stop_time": stop,
             "coupling": archive.algorithm, "step_control": "fixed" if control is None else {"adaptive": asdict(control)},
+            "figures": figures,
         }
         interval = archive.output_interval if archive.output_interval and step_size is None else None
         t0 = wallclock.perf_counter()

@@ -280,7 +280,8 @@ def run_case(study_dir: str, case: dict[str, Any], data: dict[str, Any], keep_ru
         scenario = load_scenario(scenario_file)
         with tempfile.TemporaryDirectory(prefix="rover_case_") as tmp:
             out = folder / "run" if keep_runs else Path(tmp)
-            outcome = run_scenario(scenario, out, fmu_dir=Path(fmu_dir), progress=False, figures=keep_runs, log=lambda *_: None)
+            outcome = run_scenario(scenario, out, fmu_dir=Path(fmu_dir), progress=False, figures="key" if keep_runs else "none",
+                                   log=lambda *_: None)
             if keep_runs:
                 from .report import run_report
 

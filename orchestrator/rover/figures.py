@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,13 +86,16 @@ def recorded_wheels(result: RunResult) -> int:
     return sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
 
 
-def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str = "") -> list[Path]:
-    """Write the run's figures into ``out_dir``; returns their paths."""
+def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str = "", only: Collection[str] | None = None) -> list[Path]:
+    """Write the run's figures into ``out_dir`` (those named in ``only``, if given); returns their paths."""
+    def wanted(name: str) -> bool:
+        return only is None or name in only
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t = result.time
     written: list[Path] = []
-    if _has(result, "chassis.X") and _has(result, "chassis.Y"):
+    if wanted("trajectory") and _has(result, "chassis.X") and _has(result, "chassis.Y"):
         fig, ax = plt.subplots(figsize=(7, 5))
         ax.plot(result["chassis.X"], result["chassis.Y"], color="tab:blue")
         ax.plot(result["chassis.X"][0], result["chassis.Y"][0], "o", color="tab:green", label="start")
@@ -106,7 +109,7 @@ def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str =
         written.append(_save(fig, out / "trajectory.png"))
     for name, signals in CHASSIS_FIGURES.items():
         present = [s for s in signals if _has(result, f"chassis.{s.variable}")]
-        if not present:
+        if not present or not wanted(name):
             continue
         fig, axes = plt.subplots(len(present), 1, figsize=(8, 3.2 * len(present)), sharex=True, squeeze=False)
         for ax, s in zip(axes[:, 0], present):
@@ -118,7 +121,7 @@ def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str =
         written.append(_save(fig, out / f"{name}.png"))
     for name, s in WHEEL_FIGURES.items():
         indices = [i for i in range(1, n_wheels + 1) if _has(result, f"wheel{i}.{s.variable}")]
-        if not indices:
+        if not indices or not wanted(name):
             continue
         fig, ax = plt.subplots(figsize=(8, 4.5))
         for i in indices:
@@ -129,7 +132,7 @@ def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str =
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small", ncol=2)
         written.append(_save(fig, out / f"{name}.png"))
-    if any(_has(result, f"wheel{i}.torque") for i in range(1, n_wheels + 1)):
+    if wanted("inputs") and any(_has(result, f"wheel{i}.torque") for i in range(1, n_wheels + 1)):
         fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         for i in range(1, n_wheels + 1):
             style = _wheel_style(i, n_wheels)
@@ -146,7 +149,7 @@ def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str =
             ax.grid(True, alpha=0.3)
         ax1.legend(fontsize="small", ncol=2)
         written.append(_save(fig, out / "inputs.png"))
-    if _has(result, STEP_COLUMN):
+    if wanted("step_size") and _has(result, STEP_COLUMN):
         fig, ax = plt.subplots(figsize=(8, 3.5))
         ax.step(t, result[STEP_COLUMN] * 1e3, where="pre", color="tab:blue")
         ax.set_yscale("log")
