@@ -6,7 +6,8 @@ import json
 from pathlib import Path
 
 from ..cosim.results import RunResult
-from ..rover.figures import FIGURE_POINTS, plot_comparison, recorded_wheels
+from ..rover.figure_sets import FIGURE_POINTS, recorded_wheels
+from ..rover.figures import plot_comparison
 
 
 def results_file(folder: Path) -> Path | None:

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..cosim.results import RunResult
-from ..rover.figures import FIGURE_POINTS
+from ..rover.figure_sets import FIGURE_POINTS
 from ..rover.key_figures import GROUPS as FIGURE_GROUPS
 from ..rover.key_figures import presentation
 

@@ -18,19 +18,13 @@ from ..cosim import ConfigurationError, CoSimulationError, RunawayError, RunResu
 from ..cosim.checkpoints import CheckpointError, read_checkpoint
 from ..cosim.run import MAX_STEPS
 from ..fmi import FmuCallError, FmuError
-from ..rover.drivetrain_figures import plot_drivetrain_run
-from ..rover.figure_sets import KEY_RUN_FIGURES, check_figure_choice
-from ..rover.figures import FIGURE_POINTS, plot_ride, plot_run, recorded_wheels
+from ..rover.figure_sets import FIGURE_POINTS, KEY_RUN_FIGURES, check_figure_choice, recorded_wheels
 from ..rover.key_figures import KeyFigures, key_figures, motion
-from ..rover.reference import simulate_reference
 from ..rover.ride import RideMetrics, ride_figures
 from ..rover.run import STEP_CONTROL, run_cosimulation
 from ..rover.scenario import ParameterSetting
 from ..rover.spec import BATTERY, SystemSpec, default_fmu_dir
 from ..rover.static import format_static_table, static_table
-from ..rover.steering_figures import plot_steering_run
-from ..rover.suspension_figures import plot_suspension_run
-from ..rover.terrain_figures import animate_run, plot_terrain_run
 from ..ssp import SspError, read_ssp
 from ..tools.build import build_fmus, built_fmi_version, fmus_up_to_date
 from .scenario import Scenario, ScenarioError
@@ -164,6 +158,8 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
 
 def _solve_reference(scenario: Scenario, system: SystemSpec, inputs, csv: Path, summary: dict[str, Any]) -> RunResult:
     """The monolithic reference of ``scenario``, written to ``csv``; its key figures into ``summary``."""
+    from ..rover.reference import simulate_reference  # scipy's integrators: imported only where a reference is solved
+
     if any(isinstance(e, ParameterSetting) for e in scenario.events):
         raise ScenarioError(scenario.file, "events", "parameter events are not supported by --reference (motor failures are)")
     if any(u.get("fmu") for u in scenario.units.values()):
@@ -209,6 +205,13 @@ def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult 
     extra = scenario.terrain is not None or steered or scenario.suspension is not None or system.drivetrain is not None or elements
     if result is None or len(result.time) <= 1 or not (draw and extra or animate):
         return
+    # matplotlib and the figure modules: imported only where figures are drawn
+    from ..rover.drivetrain_figures import plot_drivetrain_run
+    from ..rover.figures import plot_ride
+    from ..rover.steering_figures import plot_steering_run
+    from ..rover.suspension_figures import plot_suspension_run
+    from ..rover.terrain_figures import animate_run, plot_terrain_run
+
     positions = system.rover.positions()
     title = f"{scenario.name} ({scenario.n_wheels} wheels)"
     if draw and scenario.terrain is not None:
@@ -252,6 +255,8 @@ def _finish(out: Path, summary: dict[str, Any], result: RunResult | None, status
         summary["recorded_until"] = float(result.time[-1]) if len(result.time) else None
     _write_json(out / "summary.json", summary)
     if figures != "none" and n_wheels is not None and result is not None and len(result.time) > 1:
+        from ..rover.figures import plot_run
+
         plot_run(result, n_wheels, out / "figures", title=f"{summary['scenario']['name']} ({n_wheels} wheels)",
                  only=KEY_RUN_FIGURES if figures == "key" else None)
     return RunOutcome(out, status, reason, summary, result)

@@ -22,8 +22,6 @@ from ..cosim.results import RunResult  # noqa: E402
 
 STEP_COLUMN = Recorder.STEP_COLUMN
 
-FIGURE_POINTS = 5000  # samples per signal drawn: more than a figure has pixel columns (see RunResult.from_file)
-
 DEG = 180.0 / math.pi
 
 
@@ -79,11 +77,6 @@ def wheel_tracks(result: RunResult, positions: Sequence[tuple[float, float]]) ->
     X, Y, yaw = result["chassis.X"], result["chassis.Y"], result["chassis.yaw"]
     c, s = np.cos(yaw), np.sin(yaw)
     return [(X + c * x - s * y, Y + s * x + c * y) for x, y in positions]
-
-
-def recorded_wheels(result: RunResult) -> int:
-    """How many wheels a result records (its ``wheel<i>.Fx`` signals)."""
-    return sum(1 for name in result.names() if name.startswith("wheel") and name.endswith(".Fx"))
 
 
 def plot_run(result: RunResult, n_wheels: int, out_dir: str | Path, title: str = "", only: Collection[str] | None = None) -> list[Path]:
