@@ -11,7 +11,7 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..cosim import ConfigurationError
+from ..cosim import ConfigurationError, RunResult
 from ..fmi import FmuError
 from ..rover.figure_sets import FIGURE_CHOICES
 from ..ssp import SspError
@@ -119,7 +119,7 @@ def _run(args: argparse.Namespace) -> int:
         if given:
             raise ValueError(f"--resume continues a run as it was started: drop {', '.join(given)}")
         outcome = resume_run(Path(args.resume), progress=not args.quiet, figures=args.figures)
-        _report_run(args, Path(args.resume))
+        _report_run(args, Path(args.resume), outcome.result)
         print_summary(outcome)
         return _exit_code(outcome)
     if args.scenario is None:
@@ -149,7 +149,7 @@ def _run(args: argparse.Namespace) -> int:
     except (ConfigurationError, FmuError) as exc:
         problems = exc.problems if isinstance(exc, ConfigurationError) else [str(exc)]
         raise ConfigurationError([f"{args.scenario}: " + "; ".join(problems)]) from None
-    _report_run(args, out)
+    _report_run(args, out, None if args.reference else outcome.result)  # a reference's result is not decimated
     print_summary(outcome)
     return _exit_code(outcome)
 
@@ -162,11 +162,12 @@ def _exit_code(outcome) -> int:
     return 130 if outcome.reason == "interrupted" else 1
 
 
-def _report_run(args: argparse.Namespace, out: Path) -> None:
+def _report_run(args: argparse.Namespace, out: Path, result: RunResult | None = None) -> None:
+    """``report.html`` of the run in ``out``, from ``result`` where the run read its file back (else read again)."""
     if not args.no_report:
         from .report import run_report
 
-        run_report(out)
+        run_report(out, result=result)
 
 
 def _report(args: argparse.Namespace) -> int:

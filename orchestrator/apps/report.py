@@ -163,8 +163,9 @@ def _table(rows: Sequence[tuple[str, Any]], table_id: str = "") -> str:
 HEADLINE = ("trajectory", "terrain", "velocity")  # the figures a reader looks at first, when the run drew them
 
 
-def run_report(folder: str | Path, out: str | Path | None = None) -> Path:
-    """Write the report page of a run folder (default ``FOLDER/report.html``); returns its path.
+def run_report(folder: str | Path, out: str | Path | None = None, result: RunResult | None = None) -> Path:
+    """Write the report page of a run folder (default ``FOLDER/report.html``); returns its path. ``result``:
+    the folder's results as the run read them back (decimated to ``FIGURE_POINTS``), to spare reading them again.
 
     In reading order: the status and any warning, the trajectory and the headline figures, the key figures
     grouped with their units, the interactive charts, every other figure by group, and last what was run
@@ -173,7 +174,10 @@ def run_report(folder: str | Path, out: str | Path | None = None) -> Path:
     problems: list[str] = []
     summary = _read_summary(folder, problems)
     static = summary.get("solver") == "static"  # a table, no time series
-    result = None if static else _read_results(folder, problems)
+    if static:
+        result = None
+    elif result is None or len(result.time) == 0:
+        result = _read_results(folder, problems)
     scenario = summary.get("scenario", {}) if isinstance(summary.get("scenario"), dict) else {}
     name = scenario.get("name") or folder.name
     status = summary.get("status", "missing")
