@@ -67,7 +67,7 @@ def test_the_run_report_in_a_browser(run_folder, tmp_path):
         errors = _open(browser, run_folder / REPORT)
         assert errors == [], errors
         images = browser.execute_script("return Array.from(document.images).map(i => i.complete && i.naturalWidth > 0)")
-        assert len(images) >= 6 and all(images)  # the key figures (--figures key, the default), and the page says how to get all
+        assert len(images) >= 4 and all(images)  # the key figures (--figures key, the default), and the page says how to get all
         assert browser.execute_script("return document.getElementById('more-figures') !== null")
         assert browser.execute_script("return document.querySelectorAll('.js-plotly-plot .main-svg').length") >= 5  # plotly drew its charts
         shown = browser.execute_script(

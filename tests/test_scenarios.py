@@ -71,7 +71,7 @@ def test_run_writes_results_summary_and_figures(fmu_dir, tmp_path):
     result = RunResult.from_csv(out / "results.csv")
     assert len(result.time) == 41 and result.time[0] == 0.0
     assert np.array_equal(result["chassis.X"], outcome.result["chassis.X"])
-    assert {p.stem for p in (out / "figures").glob("*.png")} == {"trajectory", "velocity", "yaw", "wheel_load", "slip", "inputs"}
+    assert {p.stem for p in (out / "figures").glob("*.png")} == {"trajectory", "velocity", "wheel_load", "slip"}
 
 
 @pytest.mark.parametrize("figures, expected", [

@@ -335,9 +335,9 @@ def _add_run(sub) -> None:
     run.add_argument("--force", action="store_true", help="run even beyond 1e8 steps or more output than the disk has free")
     run.add_argument("--no-report", action="store_true", help="no report.html")
     run.add_argument("--figures", choices=FIGURE_CHOICES, default="key",
-                     help="figures/ to draw: key (default: trajectory, velocity, yaw, wheel loads, slip, inputs and every figure"
-                          " of the run's kind: terrain, steering, ride, drivetrain, suspension), all (also acceleration, pitch, roll,"
-                          " sinkage, forces, slip angle, traction, spin, step size) or none (results and summary only)")
+                     help="figures/ to draw: key (default: trajectory, velocity, wheel loads, slip and every figure of the run's"
+                          " kind: terrain, steering, ride, drivetrain, suspension), all (also acceleration, pitch, roll, yaw,"
+                          " sinkage, forces, slip angle, traction, spin, inputs, step size) or none (results and summary only)")
     run.add_argument("--checkpoint-every", type=float, metavar="SECONDS",
                      help="write RUN/checkpoint.pkl every SECONDS of simulated time ([run] checkpoint_interval), for --resume")
     run.add_argument("--resume", metavar="RUN_DIR", help="continue the killed run in RUN_DIR from its last checkpoint")

@@ -202,7 +202,8 @@ def run_report(folder: str | Path, out: str | Path | None = None, result: RunRes
         parts += _figure_groups(figures_dir, skip={p.stem for p in headline})
         if summary.get("figures") == "key":
             parts.append("<p class='small' id='more-figures'>The figures a reader looks at first; <code>rover-cosim run --figures all</code>"
-                         " also draws acceleration, pitch, roll, sinkage, the wheel forces, slip angle, traction, spin and the step size.</p>")
+                         " also draws acceleration, pitch, roll, yaw, sinkage, the wheel forces, slip angle, traction, spin, the inputs"
+                         " and the step size.</p>")
     parts += _what_was_run(summary, scenario, static)
     return _write(Path(out) if out else folder / REPORT, _page(f"{name}: run report", "".join(parts), plotly=bool(charts)))
 

@@ -10,7 +10,8 @@ FIGURE_POINTS = 5000  # samples per signal drawn: more than a figure has pixel c
 # the figures a user looks at first: these common ones, and every figure of the run's kind (terrain, steering, ride,
 # drivetrain, suspension); every figure; or none
 FIGURE_CHOICES = ("key", "all", "none")
-KEY_RUN_FIGURES = frozenset({"trajectory", "velocity", "yaw", "wheel_load", "slip", "inputs", "terrain_z"})  # terrain_z: on a terrain
+# (the report's interactive charts add the yaw rate and the wheels' torques to these)
+KEY_RUN_FIGURES = frozenset({"trajectory", "velocity", "wheel_load", "slip", "terrain_z"})  # terrain_z: on a terrain
 
 
 def check_figure_choice(figures: str) -> str:
