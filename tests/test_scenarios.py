@@ -87,6 +87,14 @@ def test_run_draws_every_figure_or_none_when_asked(fmu_dir, tmp_path, figures, e
     assert {p.stem for p in (tmp_path / "out" / "figures").glob("*.png")} == expected
 
 
+def test_a_rerun_into_the_same_folder_leaves_no_figure_of_the_earlier_run(fmu_dir, tmp_path):
+    f = tmp_path / "short.toml"
+    f.write_text(SHORT)
+    for figures in ("all", "key"):
+        assert run_scenario(load_scenario(f), tmp_path / "out", fmu_dir=fmu_dir, progress=False, figures=figures).status == "ok"
+    assert {p.stem for p in (tmp_path / "out" / "figures").glob("*.png")} == {"trajectory", "velocity", "wheel_load", "slip"}
+
+
 def test_an_unknown_figure_choice_is_refused_before_the_run(tmp_path):
     f = tmp_path / "short.toml"
     f.write_text(SHORT)

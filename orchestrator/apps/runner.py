@@ -107,6 +107,7 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, reference: bool = F
     checkpoint = out / CHECKPOINT_FILE
     if resume is None:
         checkpoint.unlink(missing_ok=True)  # a killed earlier run's: this run starts afresh
+    _clear_figures(out)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     summary: dict[str, Any] = {"status": "running", "reason": None, "solver": "reference" if reference else "co-simulation",
                                "scenario": scenario.as_dict(), "versions": versions(), "step_size": scenario.step_size,
@@ -228,6 +229,13 @@ def _scenario_figures(scenario: Scenario, system: SystemSpec, result: RunResult 
         log(f"animation: {animate_run(result, scenario.terrain, positions, out / 'figures' / 'animation.mp4')}")
 
 
+def _clear_figures(out: Path) -> None:
+    """Remove the PNG figures an earlier run left in ``out/figures``: a run under another ``figures`` choice
+    (or another scenario) would otherwise leave them beside this run's, and its report would show them."""
+    for png in (out / "figures").glob("*.png"):
+        png.unlink()
+
+
 def resume_run(run_dir: str | Path, *, progress: bool = True, figures: str = "key", log=print) -> RunOutcome:
     """Continue the run in ``run_dir`` that was killed, from its last checkpoint: the same scenario,
     FMUs and settings; ``results.csv`` then ends as the uninterrupted run's would (byte for byte)."""
@@ -288,6 +296,7 @@ def run_ssp(
             raise SspError(f"{path}: SystemStructure.ssd: DefaultExperiment: no step size (no FixedStepAlgorithm annotation); give --step")
         created = not out.exists()
         out.mkdir(parents=True, exist_ok=True)
+        _clear_figures(out)
         summary: dict[str, Any] = {
             "status": "running", "reason": None, "solver": "co-simulation", "ssp": str(path),
             "scenario": {"name": archive.name, "file": str(path)}, "versions": versions(), "step_size": step, "stop_time": stop,
