@@ -34,21 +34,27 @@ def plot_suspension_run(result: RunResult, wheels: Sequence[WheelUnitParams], la
     return written
 
 
-def _travel_figure(result: RunResult, wheels: Sequence[WheelUnitParams], labels: Sequence[str], path: Path, title: str) -> Path:
+def _per_wheel_pair(result: RunResult, labels: Sequence[str], top: tuple[str, float, str], bottom: tuple[str, float, str],
+                    heading: str, title: str):
+    """A figure of two per-wheel signals over time, each ``(signal, scale, axis label)``, one colour per wheel."""
     t = result.time
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for i, label in enumerate(labels[: len(wheels)], start=1):
-        line, = top.plot(t, result[f"wheel{i}.compression"] * 1e3, lw=0.9, label=label)
-        bottom.plot(t, result[f"wheel{i}.stop_force"] / 1e3, lw=0.9, color=line.get_color(), label=label)
-    bump = min(w.bump_travel for w in wheels)
-    rebound = min(w.rebound_travel for w in wheels)
-    for limit in (bump, -rebound):
-        top.axhline(limit * 1e3, color="k", ls="--", lw=0.8)
-    top.set_ylabel("compression [mm] (bound +)")
-    top.set_title(f"{title}: suspension travel, stops at the dashed lines" if title else "suspension travel")
-    top.legend(fontsize=7, ncol=4)
-    bottom.set_ylabel("stop force [kN]")
-    bottom.set_xlabel("time [s]")
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, label in enumerate(labels, start=1):
+        line, = axes[0].plot(t, result[f"wheel{i}.{top[0]}"] * top[1], lw=0.9, label=label)
+        axes[1].plot(t, result[f"wheel{i}.{bottom[0]}"] * bottom[1], lw=0.9, color=line.get_color())
+    axes[0].set_ylabel(top[2])
+    axes[0].set_title(f"{title}: {heading}" if title else heading)
+    axes[0].legend(fontsize=7, ncol=4)
+    axes[1].set_ylabel(bottom[2])
+    axes[1].set_xlabel("time [s]")
+    return fig, axes
+
+
+def _travel_figure(result: RunResult, wheels: Sequence[WheelUnitParams], labels: Sequence[str], path: Path, title: str) -> Path:
+    fig, axes = _per_wheel_pair(result, labels[: len(wheels)], ("compression", 1e3, "compression [mm] (bound +)"),
+                                ("stop_force", 1e-3, "stop force [kN]"), "suspension travel, stops at the dashed lines", title)
+    for limit in (min(w.bump_travel for w in wheels), -min(w.rebound_travel for w in wheels)):
+        axes[0].axhline(limit * 1e3, color="k", ls="--", lw=0.8)
     return _save(fig, path)
 
 
@@ -71,14 +77,6 @@ def _tilt_figure(result: RunResult, path: Path, title: str, tilt_from: float) ->
 
 
 def _actuator_figure(result: RunResult, n: int, labels: Sequence[str], path: Path, title: str) -> Path:
-    t = result.time
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for i, label in zip(range(1, n + 1), labels):
-        line, = top.plot(t, result[f"wheel{i}.actuator_force"] / 1e3, lw=0.9, label=label)
-        bottom.plot(t, result[f"wheel{i}.actuator_power"] / 1e3, lw=0.9, color=line.get_color())
-    top.set_ylabel("actuator force [kN] (body up +)")
-    top.set_title(f"{title}: active actuators" if title else "active actuators")
-    top.legend(fontsize=7, ncol=4)
-    bottom.set_ylabel("power drawn [kW]")
-    bottom.set_xlabel("time [s]")
+    fig, _ = _per_wheel_pair(result, labels[:n], ("actuator_force", 1e-3, "actuator force [kN] (body up +)"),
+                             ("actuator_power", 1e-3, "power drawn [kW]"), "active actuators", title)
     return _save(fig, path)
