@@ -10,7 +10,7 @@ wheel load, in % of the reference's range, the range floored at 1 m, 0.01
 rad, 0.1 m/s and 10 % of the mean wheel load so that a signal that hardly
 moves is not judged on noise. Prints a Markdown table, worst signal named.
 
-    python benchmarks/scenario_table.py [--jobs 2] [--only NAME ...] [--with-long]
+    python benchmarks/scenario_table.py [--jobs 2] [--only NAME ...] [--with-long] [--run-args ARGS]
 """
 
 from __future__ import annotations
@@ -25,15 +25,12 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
 from orchestrator.cosim.results import RunResult
+from orchestrator.rover.accuracy import largest_error
 
 ROOT = Path(__file__).resolve().parent.parent
 SKIPPED = {"static_table", "turn_comparison"}  # a table, and a comparison of steering geometries
 LONG = {"traverse"}  # 950 s of simulated time: only with --with-long
-CHASSIS_FLOORS = {"X": 1.0, "Y": 1.0, "yaw": 0.01, "vx": 0.1, "pitch": 0.01, "roll": 0.01}
-WHEEL_LOAD_FLOOR = 0.1  # of the mean wheel load
 
 
 def _run(args: list[str], core: int) -> tuple[float, str]:
@@ -46,27 +43,9 @@ def _run(args: list[str], core: int) -> tuple[float, str]:
     return wall, "" if done.returncode == 0 else (done.stderr.strip().splitlines() or [f"exit {done.returncode}"])[-1]
 
 
-def largest_error(cosim: RunResult, ref: RunResult) -> tuple[float, str]:
-    """The largest deviation [% of the floored range] and the signal it is on."""
-    signals = {f"chassis.{name}": floor for name, floor in CHASSIS_FLOORS.items()}
-    loads = [n for n in ref.names() if n.startswith("wheel") and n.endswith(".wheel_load")]
-    if loads:
-        mean_load = float(np.mean([np.mean(ref[n]) for n in loads]))
-        signals.update({n: WHEEL_LOAD_FLOOR * mean_load for n in loads})
-    worst, where = 0.0, "-"
-    for name, floor in signals.items():
-        if name not in ref.signals or name not in cosim.signals:
-            continue
-        span = max(float(np.ptp(ref[name])), floor)
-        error = float(np.abs(np.interp(ref.time, cosim.time, cosim[name]) - ref[name]).max()) / span * 100.0
-        if error > worst:
-            worst, where = error, name.removeprefix("chassis.")
-    return worst, where
-
-
-def one_scenario(scenario: Path, out: Path, core: int) -> dict:
+def one_scenario(scenario: Path, out: Path, core: int, extra: list[str]) -> dict:
     row: dict = {"scenario": scenario.stem}
-    wall, failure = _run([str(scenario), "--out", str(out / "cosim"), "--quiet", "--no-report", "--force"], core)
+    wall, failure = _run([str(scenario), "--out", str(out / "cosim"), "--quiet", "--no-report", "--force", *extra], core)
     summary = json.loads((out / "cosim" / "summary.json").read_text()) if (out / "cosim" / "summary.json").is_file() else {}
     duration = summary.get("stop_time") or 0.0
     control = summary.get("scenario", {}).get("step_control")
@@ -93,11 +72,12 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--only", nargs="+", help="scenario names (default: every shipped one)")
     parser.add_argument("--with-long", action="store_true", help="also the 950 s traverse")
+    parser.add_argument("--run-args", default="", help="more arguments of the co-simulated runs, e.g. '--step-control adaptive'")
     args = parser.parse_args()
     scenarios = sorted(p for p in (ROOT / "scenarios").glob("*.toml")
                        if p.stem not in SKIPPED and (args.with_long or p.stem not in LONG) and (not args.only or p.stem in args.only))
     with tempfile.TemporaryDirectory(prefix="rover_scenarios_") as tmp, ThreadPoolExecutor(args.jobs) as pool:
-        futures = [pool.submit(one_scenario, s, Path(tmp) / s.stem, k % args.jobs) for k, s in enumerate(scenarios)]
+        futures = [pool.submit(one_scenario, s, Path(tmp) / s.stem, k % args.jobs, args.run_args.split()) for k, s in enumerate(scenarios)]
         rows = [f.result() for f in futures]
     print("| scenario | N | steps | step | RTF (stepping) | RTF (process) | largest error [% of range] | on | status |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -14,6 +14,7 @@ class Port(NamedTuple):
     depends_on: tuple[str, ...] = ()  # outputs: inputs with direct feedthrough
     variability: str = ""  # default: continuous for signals, tunable for parameters
     type: str = "Real"
+    nominal: float | None = None  # a Real's typical magnitude: the scale a master's step control judges the input on
 
 
 def inputs(ports: list[Port]) -> list[Port]:

@@ -263,6 +263,11 @@ class Terrain:
         """No relief (the soil may still vary)."""
         return not self.components
 
+    @property
+    def is_planar(self) -> bool:
+        """Inclined planes only: no relief features and one soil everywhere (nothing the rover meets suddenly)."""
+        return all(isinstance(c, Plane) for c in self.components) and not self.soil_regions
+
     def soil_at(self, X: float, Y: float, outside: dict[str, float]) -> dict[str, float]:
         """The soil parameters at (X, Y): ``outside`` overridden by the last region holding the point."""
         for region in reversed(self.soil_regions):

@@ -125,7 +125,7 @@ def test_pre_flight_names_every_problem(toy_fmus, tmp_path):
     assert "mass1: parameter 'm' must be a finite number, got 'heavy'" in msg
     assert "mass1 (Mass.fmu): no parameter 'nothing'" in msg and "mass1 (Mass.fmu): 'x' is an output, not a parameter" in msg
     msg = _problems(toy_system(toy_fmus, predictor="cubic"))
-    assert "connection mass1.x -> spring.x1: unknown predictor 'cubic' (known: hold, linear, trapezoid, self)" in msg
+    assert "connection mass1.x -> spring.x1: unknown predictor 'cubic' (known: hold, linear, trapezoid, self, sample)" in msg
     msg = _problems(toy_system(toy_fmus, predictor="trapezoid"))  # the masses step after the spring
     assert "connection mass1.x -> spring.x1: the trapezoid predictor needs mass1 to step before spring (gauss-seidel)" in msg
     loop = System([Unit("a", gain), Unit("b", gain)], [Connection(("a", "y"), ("b", "u")), Connection(("b", "y"), ("a", "u"))])

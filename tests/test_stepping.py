@@ -44,6 +44,32 @@ def test_a_tighter_tolerance_takes_more_steps_and_comes_closer_to_the_exact_solu
     assert all(r.metadata["rejected_steps"] == 0 and r.metadata["rejection"] is False for r in runs)
 
 
+def _with_nominal(fmu, out, nominal: str):
+    """A copy of the toy ``fmu`` whose inputs declare ``nominal`` (in their own unit)."""
+    import re
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(out, "w") as target:
+        for item in source.infolist():
+            data = source.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(rb'(causality="input" variability="continuous"><Real [^/]*?)/>', rb'\1 nominal="' + nominal.encode() + b'"/>',
+                              data)
+            target.writestr(item, data)
+    return out
+
+
+def test_an_input_declaring_a_nominal_is_judged_against_it(toy_fmus, tmp_path):
+    from orchestrator.fmi import FmuFile
+
+    mass, coupling, gain = toy_fmus
+    tight = _with_nominal(coupling, tmp_path / "Coupling.fmu", "0.5")  # mm and mm/s: far below the motion's magnitude
+    assert FmuFile(tight).variables["x1"].nominal == 0.5 and FmuFile(coupling).variables["x1"].nominal is None
+    plain, judged = (_toy((mass, c, gain), 1e-2) for c in (coupling, tight))
+    assert judged.metadata["steps"] > 2 * plain.metadata["steps"], (judged.metadata["steps"], plain.metadata["steps"])
+    assert _toy_error(judged) < _toy_error(plain)
+
+
 def test_steps_are_whole_quanta_and_end_on_the_stop_time_and_on_events(toy_fmus):
     push = InputOverride("mass2", "F", 0.5, start=0.737155, stop=0.9)
     result = _toy(toy_fmus, 1e-2, manipulators=[push])
@@ -155,11 +181,17 @@ def test_scenario_keys_of_the_step_control(tmp_path, capsys):
 
     base = short_turn(2.0)
     f = tmp_path / "s.toml"
-    # nothing said: adaptive steps where they were validated (an open-loop run on level ground), fixed elsewhere
+    # nothing said: adaptive steps where they were validated (open loop or a speed hold, on level ground or
+    # a plane), fixed elsewhere
     plain = load_scenario_text(tmp_path, base)
     assert plain.step_control == STEP_CONTROL and plain.step_control_chosen
     held = base.replace("[inputs.torque]\ntimes = [0.0]\nvalues = [1.0]\n", "[inputs.speed]\ntimes = [0.0]\nvalues_kmh = [10.0]\n")
-    assert load_scenario_text(tmp_path, held).step_control is None  # a speed hold: closed loop
+    assert load_scenario_text(tmp_path, held).step_control == STEP_CONTROL
+    grade = held + "[terrain.plane]\ngrade_deg = 6.0\n"
+    assert load_scenario_text(tmp_path, grade).step_control == STEP_CONTROL
+    ramp = held + '[[terrain.ramp]]\nstart = 5.0\nlength = 10.0\ngrade_deg = 5.0\n'
+    assert load_scenario_text(tmp_path, ramp).step_control is None  # relief: fixed steps
+    assert load_scenario(SCENARIO_DIR / "skid_turn.toml").step_control is None  # a yaw-rate hold
     assert load_scenario(SCENARIO_DIR / "front_steer.toml", slip_model="transient").step_control is None
     f.write_text(base.replace("[run]\n", '[run]\nstep_control = "adaptive"\ntolerance = 0.02\nmax_step = 0.04\nreject = false\n'))
     scenario = load_scenario(f)
@@ -193,7 +225,7 @@ def test_a_run_reports_its_steps_and_draws_them(tmp_path, fmu_dir, monkeypatch):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] < 2.0 / 0.005
     assert summary["rejected_steps"] >= 0 and 1e-4 <= summary["min_step_used"] <= summary["max_step_used"] <= 0.05
-    assert summary["scenario"]["step_control"]["adaptive"]["tolerance"] == 0.01
+    assert summary["scenario"]["step_control"]["adaptive"]["tolerance"] == STEP_CONTROL.tolerance == 0.002
     assert (out / "figures" / "step_size.png").stat().st_size > 0
     assert "master.step_size" in (out / "results.csv").read_text().splitlines()[0]
 

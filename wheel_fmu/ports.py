@@ -30,7 +30,7 @@ _INPUTS = [
     Port("hub_vy", "input", "m/s", "Hub lateral velocity in the body frame, left positive", 0.0),
     Port("steer", "input", "rad", "Steering angle, positive to the left", 0.0),
     Port("torque", "input", "N.m", "Driving torque on the wheel", 0.0),
-    Port("terrain_z", "input", "m", "Terrain height under the wheel, from the static contact", 0.0),
+    Port("terrain_z", "input", "m", "Terrain height under the wheel, from the static contact", 0.0, nominal=0.01),
     Port("ground_gravity", "input", "m/s2",
          "Gravity normal to the ground g_z (model §7); until a master sets it, the parameter gravity (level ground)", 1.62),
     Port("damping", "input", "N.s/m",

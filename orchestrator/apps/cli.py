@@ -278,8 +278,9 @@ def _overrides(parser: argparse.ArgumentParser) -> None:
                         help="every wheel's soil model, over the file's: thesis (model §3, default) or wong_reece (model §10)")
     parser.add_argument("--step-control", choices=("adaptive", "fixed"),
                         help="error-controlled steps from --step on, or fixed steps of --step, over the file's [run] step_control"
-                             " (default: adaptive for open-loop runs on level ground, fixed elsewhere; an SSP archive: as it was exported)")
-    parser.add_argument("--tolerance", type=float, help="tolerance of the adaptive steps, over the file's [run] tolerance (default 0.01)")
+                             " (default: adaptive where validated — open loop or a speed hold, on level ground or planes —, fixed elsewhere;"
+                             " an SSP archive: as it was exported)")
+    parser.add_argument("--tolerance", type=float, help="tolerance of the adaptive steps, over the file's [run] tolerance (default 0.002)")
     parser.add_argument("--loops", choices=("auto", "delay", "refuse"),
                         help="an SSP archive's algebraic loops: auto (default) breaks a loop through an output that declares no "
                              "dependencies with a one-step delay, named in a warning, and refuses declared ones; delay breaks "

@@ -257,11 +257,11 @@ class CouplingAlgorithm:
         self.ahead_prev = np.zeros(n_u)
 
     def _layout_predictions(self, bound: BoundSystem) -> None:
-        """Each input's extrapolation gain, and which inputs are discrete (held exactly) or continuous (judged)."""
+        """Each input's extrapolation gain, and which inputs are discrete or sampled (held exactly) or continuous (judged)."""
         n_u = len(self.u)
         self.gains = np.zeros(n_u)
         self._judged_extra = np.zeros(n_u)  # judged gain - gain: the extrapolation a target does itself
-        discrete = []
+        discrete, sampled = [], []
         for c in bound.connections:
             k = self.u_pos[(c.target.name, c.target_variable.name)]
             predictor = self.predictors[id(c)]
@@ -269,12 +269,14 @@ class CouplingAlgorithm:
             self._judged_extra[k] = predictor.judged - predictor.gain
             if c.discrete:
                 discrete.append(k)
+            elif predictor.sampled:
+                sampled.append(k)
         self.extrapolates = bool(np.any(self.gains != 0.0))
         self._judged_apart = bool(np.any(self._judged_extra != 0.0))
         self.p_judged = np.zeros(n_u) if self._judged_apart else self.p
         self.discrete_positions = np.array(sorted(discrete), dtype=np.intp)
         by_position = sorted(self.u_pos, key=self.u_pos.get)
-        held_exactly = set(discrete)
+        held_exactly = {*discrete, *sampled}
         self.continuous_positions = np.array([k for k in range(n_u) if k not in held_exactly], dtype=np.intp)
         self.continuous_names = [by_position[k] for k in self.continuous_positions]
         self._defect = np.zeros(len(self.continuous_positions))
@@ -476,7 +478,8 @@ class CouplingAlgorithm:
         linear extrapolation half the second difference, for the trapezoid half
         the source's end-of-step defect, for a held continuous input half the
         change; an input its target extrapolates itself is judged by that
-        extrapolation). Inputs fed by discrete sources are exact and left out; the
+        extrapolation). Inputs fed by discrete sources or sampled by their target
+        (predictor ``sample``) are exact and left out; the
         order is :attr:`continuous_names`'. A view, overwritten by the next call.
         """
         at = self.continuous_positions

@@ -18,6 +18,10 @@ when the source steps before the target):
   itself from the values at the communication points (as FMI's input
   derivatives would let it); judged as linear extrapolation, which is what
   such a unit does.
+- ``sample``: u(t), for a target that only samples the input at the
+  communication points — a stateless unit whose outputs the system predicts
+  where they are used, or a controller acting on the value it samples:
+  holding is what it is meant to see, so the step control does not judge it.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ class Predictor:
     gain: float  # held = u + gain * (u - u_prev) for the predictors that look back
     looks_ahead: bool = False
     judged_gain: float | None = None  # what the target itself extrapolates with, for the coupling defect (None: gain)
+    sampled: bool = False  # the target only samples it: held exactly, never judged
 
     @property
     def judged(self) -> float:
@@ -41,7 +46,8 @@ HOLD = Predictor("hold", 0.0)
 LINEAR = Predictor("linear", 0.5)
 TRAPEZOID = Predictor("trapezoid", 0.0, looks_ahead=True)
 SELF = Predictor("self", 0.0, judged_gain=LINEAR.gain)
-PREDICTORS = {p.name: p for p in (HOLD, LINEAR, TRAPEZOID, SELF)}
+SAMPLE = Predictor("sample", 0.0, sampled=True)
+PREDICTORS = {p.name: p for p in (HOLD, LINEAR, TRAPEZOID, SELF, SAMPLE)}
 
 # Policies name the predictor of every connection that does not name its own.
 POLICIES = ("hold", "linear")

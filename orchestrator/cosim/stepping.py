@@ -10,7 +10,11 @@ stands:
   over ``tolerance`` times the input's scale: the largest magnitude it has had
   in the run, but at least 1 % of the largest that any input of the same unit
   has had (and ``scale_floor``), so that a lateral force setting in from zero
-  is measured against the system's forces. The error is the largest ratio.
+  is measured against the system's forces; an input whose variable declares
+  a ``nominal`` is measured against that instead (FMI: the magnitude an
+  absolute tolerance is taken from), so that a unit can say that a
+  centimetre of terrain matters however high the terrain lies. The error is
+  the largest ratio.
   The defect is the local error of the input's predictor, of second order in h.
 - **PI control** (Gustafsson): h_next = h * safety * err^(-0.7/2) * err_prev^(0.4/2),
   the change limited to 0.2x - 2x per step.
@@ -140,8 +144,12 @@ class StepController:
         self.m = self.m_first
         self.err_prev = 1.0
         alg = execution.algorithm
-        units = [execution.bound.unit(unit).variable(variable).unit or "" for unit, variable in alg.continuous_names]
+        variables = [execution.bound.unit(unit).variable(variable) for unit, variable in alg.continuous_names]
+        units = [v.unit or "" for v in variables]
         kinds = sorted(set(units))
+        nominal = [v.nominal for v in variables]
+        self._declared = np.array([n is not None for n in nominal], dtype=bool)
+        self._nominal = np.array([n if n is not None else 0.0 for n in nominal])
         self._group = np.array([kinds.index(u) for u in units], dtype=np.intp)
         self._group_scale = np.full(len(kinds), control.scale_floor)
         self._own_scale = np.full(len(units), control.scale_floor)
@@ -264,7 +272,11 @@ class StepController:
         magnitude = np.abs(self.execution.algorithm.continuous_inputs())
         np.maximum(self._own_scale, magnitude, out=self._own_scale)
         np.maximum.at(self._group_scale, self._group, magnitude)
+        self._settle_scale()
+
+    def _settle_scale(self) -> None:
         np.maximum(self._own_scale, _GROUP_SHARE * self._group_scale.take(self._group), out=self.scale)
+        np.copyto(self.scale, self._nominal, where=self._declared)
 
     # --- checkpoints ------------------------------------------------------------
     def state(self) -> dict:
@@ -277,5 +289,5 @@ class StepController:
         self._last_m, self._last_error = state["last"]
         np.copyto(self._own_scale, state["own_scale"])
         np.copyto(self._group_scale, state["group_scale"])
-        np.maximum(self._own_scale, _GROUP_SHARE * self._group_scale.take(self._group), out=self.scale)
+        self._settle_scale()
         self.stats = StepStatistics(*state["stats"])

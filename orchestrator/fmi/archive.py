@@ -9,6 +9,7 @@ base-unit exponents, and each output with the inputs it depends on directly.
 
 from __future__ import annotations
 
+import math
 import platform
 import shutil
 import sys
@@ -45,6 +46,7 @@ class Variable:
     start: Any
     depends_on: tuple[str, ...] | None = None  # outputs: inputs with direct feedthrough; None: not declared (any input)
     dimensions: tuple[str, ...] = ()  # FMI 3.0 arrays: each dimension's size or the structural parameter giving it
+    nominal: float | None = None  # a Real's declared nominal magnitude, in the variable's unit (None: not declared)
 
     @property
     def is_array(self) -> bool:
@@ -69,6 +71,15 @@ class Variable:
 
     def to_si(self, value: float) -> float:
         return self.factor * value + self.offset
+
+
+def _nominal(declared: str | None) -> float | None:
+    """A declared nominal as a positive number; None where absent or unusable (the standard then assumes 1)."""
+    try:
+        value = abs(float(declared)) if declared is not None else None
+    except ValueError:
+        return None
+    return value if value is not None and math.isfinite(value) and value > 0.0 else None
 
 
 def _platform_binary_dir() -> tuple[str, str]:
@@ -161,9 +172,11 @@ class FmuFile:
             depends_on = None if deps is None else tuple(d.name for d in deps if d.causality == "input")
             dimensions = tuple(str(d.start) if d.start is not None else (d.variable.name if d.variable is not None else "?")
                                for d in (getattr(v, "dimensions", None) or []))
+            declared_type = getattr(v, "declaredType", None)
+            nominal = getattr(v, "nominal", None) or (getattr(declared_type, "nominal", None) if declared_type is not None else None)
             self.variables[v.name] = Variable(
                 v.name, int(v.valueReference), causality, v.variability or "continuous", v.type,
-                unit_name, exponents, factor, offset, v.start, depends_on, dimensions,
+                unit_name, exponents, factor, offset, v.start, depends_on, dimensions, _nominal(nominal),
             )
 
     def close(self) -> None:

@@ -11,10 +11,12 @@ from .spec import SystemSpec
 from .topology import ParameterChange, rover_system
 
 # The settings of adaptive steps when a scenario asks for them (step_control = "adaptive"), chosen
-# from the accuracy-cost table (docs/step_size_table.md): every thesis maneuver (N = 6, 8) within
-# 0.1 % of range of the monolithic reference. max_step stays below the ~66 ms where the coupled
-# vertical motion of chassis and wheels turns unstable.
-STEP_CONTROL = AdaptiveSteps(tolerance=0.01, min_step=1e-4, max_step=0.05)
+# from the accuracy-cost tables (docs/step_size_table.md, docs/coupling.md): the tolerance is the
+# loosest that keeps the thesis maneuvers (N = 6, 8) and the grades within 0.5 % of range of the
+# monolithic reference on the wheel loads, pitch and roll too (0.01 left them at 1-1.5 % on the wheel
+# loads after each switch). max_step stays below the ~66 ms where the coupled vertical motion of
+# chassis and wheels turns unstable.
+STEP_CONTROL = AdaptiveSteps(tolerance=0.002, min_step=1e-4, max_step=0.05)
 STEP_SIZE = 0.005  # [s] the communication step (the first one with adaptive steps) unless a run says otherwise
 
 COUPLINGS = ("gauss-seidel", "jacobi")

@@ -398,11 +398,13 @@ def _wong_reece(values: dict[str, Any]) -> dict[str, Any]:
 
 def adaptive_validated(scenario: Scenario) -> bool:
     """Whether adaptive steps were validated for runs like ``scenario``: the thesis maneuvers' kind
-    (benchmarks/step_size_table.py) — level ground, an open-loop driver, the default units with the
-    thesis soil model and the steady slip model (no slip sinkage, no grousers), no suspension controller, no drivetrain. Elsewhere the slow tests
-    found them outside the tolerances (docs/engine.md)."""
+    (benchmarks/step_size_table.py) and the grades' (benchmarks/scenario_table.py) — level ground or
+    inclined planes of one soil; an open-loop driver or a speed hold; the default units with the thesis
+    soil model and the steady slip model (no slip sinkage, no grousers), no suspension controller, no
+    drivetrain. Elsewhere benchmarks/scenario_table.py found them less accurate than fixed steps or slower
+    (docs/coupling.md)."""
     wheels = [scenario.wheel_overrides, *scenario.per_wheel.values()]
-    return (scenario.terrain is None and scenario.speed is None and scenario.drivetrain is None and scenario.yaw_rate is None
+    return ((scenario.terrain is None or scenario.terrain.is_planar) and scenario.drivetrain is None and scenario.yaw_rate is None
             and scenario.path is None
             and scenario.suspension is None and not scenario.units and scenario.steering not in TORQUE_STEERED
             and not any(w.get("transient_slip") or w.get("grouser_height") for w in wheels)

@@ -471,8 +471,9 @@ def _wiring(spec: SystemSpec, inputs: DriveInputs, ports: dict[str, dict[str, Po
     if spec.terrain is not None:
         terrain = ports[TERRAIN]
         # The terrain is stateless and its outputs are predicted over the step where they are used;
-        # it must see the pose of the communication point, or that prediction would count twice.
-        connections += [_connect(CHASSIS, chassis[p], TERRAIN, terrain[p], predictor="hold") for p in POSE]
+        # it must see the pose of the communication point, or that prediction would count twice:
+        # sampled, and left to the step control's judgement of those outputs.
+        connections += [_connect(CHASSIS, chassis[p], TERRAIN, terrain[p], predictor="sample") for p in POSE]
         connections += [_connect(TERRAIN, terrain[g], CHASSIS, chassis[g]) for g in GRADE_INPUTS]
         signals += [_signal(f"terrain.{p}", TERRAIN, terrain[p]) for p in (*GRADE_INPUTS, "ground_z") if p in terrain]
     if spec.suspension is not None:

@@ -233,7 +233,7 @@ def _stamp(root: ET.Element, token: str, digest: str, tool: str) -> None:
 
 
 def _complete_variable(variable: ET.Element, typed: ET.Element, port: Port, used_units: set[str]) -> None:
-    """Description, variability, initial, start and unit of one variable from its port row;
+    """Description, variability, initial, start, unit and nominal of one variable from its port row;
     ``typed`` carries the start and unit (the type element in FMI 2.0, the variable in 3.0)."""
     variable.set("description", port.description)
     variable.set("variability", variability(port))
@@ -254,6 +254,8 @@ def _complete_variable(variable: ET.Element, typed: ET.Element, port: Port, used
     if port.type == "Real" and port.unit != "1":
         typed.set("unit", port.unit)
         used_units.add(port.unit)
+    if port.type == "Real" and port.nominal is not None:
+        typed.set("nominal", repr(float(port.nominal)))
 
 
 def _unit_definitions(root: ET.Element, used_units: set[str]) -> None:
