@@ -16,9 +16,8 @@ ADAPTIVE_BY_DEFAULT = ["accel_coast_6w", "accel_coast_8w", "front_steer", "doubl
 
 def test_the_list_is_every_scenario_that_steps_adaptively_but_the_stalls():
     adaptive = {f.stem for f in SCENARIO_DIR.glob("*.toml") if load_scenario(f).step_control is not None}
-    # the approach to the stall (12 % of a wheel load's range in the last seconds) and the hill start
-    # (0.76 %, fixed steps 0.85 %): not yet within it (the README's table)
-    assert adaptive - {"motor_loss", "stall", "hill_start"} == set(ADAPTIVE_BY_DEFAULT)
+    # the approach to the stall: 12 % of a wheel load's range in the last seconds (the README's table)
+    assert adaptive - {"motor_loss", "stall"} == set(ADAPTIVE_BY_DEFAULT)
 
 
 @pytest.mark.slow
